@@ -1,0 +1,1 @@
+//! The measurement sidecar (`*.holecomp.toml`) and its CSV files.
