@@ -1,6 +1,16 @@
 //! holecomp: corrects the drill coordinates of NC programs for large aerospace
 //! structures from measured reference holes and the machine's measured positioning error.
 
+pub mod dialect;
+pub mod interp;
+pub mod listing;
+// Axis loops (`for a in 0..3`) index several per-axis arrays at once; iterators would
+// hide that the index is the axis.
+#![allow(clippy::needless_range_loop)]
+
 pub mod model;
+pub mod render;
+pub mod rewrite;
 pub mod sidecar;
+pub mod syntax;
 pub mod units;

@@ -1,0 +1,192 @@
+//! Argument parsing and the commands.
+
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
+use holecomp::dialect::Dialect;
+use holecomp::interp;
+use holecomp::render;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Corrects the drill coordinates of NC programs for large aerospace structures, from
+/// measured reference holes and the machine's measured positioning error.
+#[derive(Parser, Debug)]
+#[command(name = "holecomp", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum HolesFormat {
+    Table,
+    Csv,
+    Json,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// List every drill point the interpreter finds: index, line, cycle, absolute X Y Z R
+    Holes {
+        /// The NC program
+        program: PathBuf,
+        /// Output format
+        #[arg(long, value_enum, default_value_t = HolesFormat::Table)]
+        format: HolesFormat,
+        /// Dialect: fanuc, linuxcnc, sinumerik, or a dialect file (default: by extension)
+        #[arg(long, value_name = "NAME|FILE")]
+        dialect: Option<String>,
+    },
+    /// Parse and interpret only; report every problem with file:line:column (exit 1 on error)
+    Check {
+        /// The NC program
+        program: PathBuf,
+        /// Dialect: fanuc, linuxcnc, sinumerik, or a dialect file (default: by extension)
+        #[arg(long, value_name = "NAME|FILE")]
+        dialect: Option<String>,
+    },
+    /// Print shell completions
+    Completions {
+        /// The shell
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page (roff)
+    Man,
+}
+
+/// Something that stops a command: the message is complete and says what to do.
+pub struct Failure(pub String);
+
+impl<E: std::fmt::Display> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure(e.to_string())
+    }
+}
+
+/// Runs the command line; returns the exit status.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match cli.command {
+        Command::Holes {
+            program,
+            format,
+            dialect,
+        } => holes(&program, format, dialect.as_deref()),
+        Command::Check { program, dialect } => check(&program, dialect.as_deref()),
+        Command::Completions { shell } => {
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "holecomp",
+                &mut std::io::stdout(),
+            );
+            Ok(0)
+        }
+        Command::Man => {
+            let man = clap_mangen::Man::new(Cli::command());
+            let mut out = Vec::new();
+            man.render(&mut out)
+                .map(|_| {
+                    let _ = std::io::stdout().write_all(&out);
+                    0
+                })
+                .map_err(Failure::from)
+        }
+    };
+    match result {
+        Ok(code) => code,
+        Err(Failure(msg)) => {
+            eprintln!("error: {}", msg.trim_end());
+            1
+        }
+    }
+}
+
+/// Reads a program, naming the file in the error.
+pub fn read_program(path: &Path) -> Result<Vec<u8>, Failure> {
+    std::fs::read(path).map_err(|e| Failure(format!("cannot read program {}: {e}", path.display())))
+}
+
+/// The dialect for a program: `--dialect` or by extension.
+pub fn dialect_for(path: &Path, spec: Option<&str>) -> Result<Dialect, Failure> {
+    match spec {
+        Some(s) => Dialect::resolve(s).map_err(Failure::from),
+        None => Ok(Dialect::for_path(path)),
+    }
+}
+
+fn print_diagnostics(path: &Path, src: &[u8], diags: &[holecomp::syntax::Diagnostic]) {
+    let text = render::diagnostics(&path.display().to_string(), src, diags, 50);
+    eprint!("{text}");
+}
+
+fn holes(path: &Path, format: HolesFormat, dialect: Option<&str>) -> Result<i32, Failure> {
+    let src = read_program(path)?;
+    let d = dialect_for(path, dialect)?;
+    let (holes, out) = interp::holes(&src, &d);
+    if out.has_errors() {
+        print_diagnostics(path, &src, &out.diagnostics);
+        return Err(Failure(format!(
+            "{}: the program was refused; nothing listed",
+            path.display()
+        )));
+    }
+    let text = holecomp::listing::holes(
+        &holes,
+        &d,
+        match format {
+            HolesFormat::Table => holecomp::listing::Format::Table,
+            HolesFormat::Csv => holecomp::listing::Format::Csv,
+            HolesFormat::Json => holecomp::listing::Format::Json,
+        },
+    );
+    print_diagnostics(path, &src, &out.diagnostics);
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_all(text.as_bytes()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            return Err(Failure(format!("cannot write the listing: {e}")));
+        }
+    }
+    Ok(0)
+}
+
+fn check(path: &Path, dialect: Option<&str>) -> Result<i32, Failure> {
+    let src = read_program(path)?;
+    let d = dialect_for(path, dialect)?;
+    let (holes, out) = interp::holes(&src, &d);
+    print_diagnostics(path, &src, &out.diagnostics);
+    let errors = out
+        .diagnostics
+        .iter()
+        .filter(|d| d.severity == holecomp::syntax::Severity::Error)
+        .count();
+    let warnings = out.diagnostics.len() - errors;
+    if errors > 0 {
+        eprintln!(
+            "{}: {errors} error(s), {warnings} warning(s); the program would be refused",
+            path.display()
+        );
+        return Ok(1);
+    }
+    if holes.is_empty() {
+        eprintln!(
+            "{}: no drill points found (dialect {}); nothing to correct",
+            path.display(),
+            d.name
+        );
+    } else {
+        eprintln!(
+            "{}: ok, {} drill point(s), {warnings} warning(s) (dialect {})",
+            path.display(),
+            holes.len(),
+            d.name
+        );
+    }
+    Ok(0)
+}

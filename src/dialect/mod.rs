@@ -1,0 +1,526 @@
+//! Dialects as data: what each controller means by its words.
+//!
+//! The three shipped dialects live in `grammars/*.toml` and are compiled in; a user's own
+//! dialect file has the same shape and is validated with errors naming the field.
+
+use crate::syntax::LexOptions;
+use crate::units::Units;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A G or M code as a number times ten (`G51.1` is 511, `G81` is 810).
+pub type Code = u32;
+
+/// Turns `"G81"`, `"g51.1"` or `"M30"` into its letter and [`Code`].
+pub fn parse_code(s: &str) -> Option<(u8, Code)> {
+    let b = s.as_bytes();
+    if b.len() < 2 || !b[0].is_ascii_alphabetic() {
+        return None;
+    }
+    let v: f64 = s[1..].parse().ok()?;
+    if !(0.0..=10000.0).contains(&v) {
+        return None;
+    }
+    Some((b[0].to_ascii_uppercase(), code_of(v)))
+}
+
+/// The [`Code`] of a word value (`81.0` → 810).
+pub fn code_of(v: f64) -> Code {
+    (v * 10.0).round() as Code
+}
+
+/// Writes a code back as text (`810` → `"81"`, `511` → `"51.1"`).
+pub fn code_name(letter: u8, c: Code) -> String {
+    if c.is_multiple_of(10) {
+        format!("{}{}", letter as char, c / 10)
+    } else {
+        format!("{}{}.{}", letter as char, c / 10, c % 10)
+    }
+}
+
+/// How the dialect writes a comment (used for the stamp).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CommentStyle {
+    /// `(text)`
+    Parens,
+    /// `; text`
+    Semicolon,
+}
+
+/// What a coordinate without a decimal point means.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IntegerCoordinates {
+    /// Whole units (`X25` is 25 mm).
+    Units,
+    /// Cannot be told from least increments: refused.
+    Refuse,
+}
+
+/// Where an incremental R is measured from in a canned cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IncrementalR {
+    /// The Z at the start of the cycle series (Fanuc's initial level).
+    InitialLevel,
+    /// The Z at the start of each block (LinuxCNC's rs274ngc).
+    BlockStart,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LexerFile {
+    paren_comments: bool,
+    semicolon_comments: bool,
+    spaces_in_words: bool,
+    assign_words: bool,
+    o_words: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NumbersFile {
+    integer_coordinates: IntegerCoordinates,
+    resolution_mm: usize,
+    resolution_inch: usize,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProgramFile {
+    initial_units: Units,
+    end_codes: Vec<String>,
+    inch: Vec<String>,
+    mm: Vec<String>,
+    absolute: Vec<String>,
+    incremental: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CyclesFile {
+    codes: Vec<String>,
+    cancel: Vec<String>,
+    repeat_word: String,
+    incremental_r_from: IncrementalR,
+    keep_data_across_codes: bool,
+    return_initial: String,
+    return_r: String,
+    #[serde(default)]
+    calls: BTreeMap<String, Vec<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GroupsFile {
+    motion: Vec<String>,
+    plane: Vec<String>,
+    ignored: Vec<String>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RefuseFile {
+    #[serde(default)]
+    g: BTreeMap<String, String>,
+    #[serde(default)]
+    m: BTreeMap<String, String>,
+    #[serde(default)]
+    idents: BTreeMap<String, String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DialectFile {
+    name: String,
+    description: String,
+    extensions: Vec<String>,
+    comment: CommentStyle,
+    letters: String,
+    lexer: LexerFile,
+    numbers: NumbersFile,
+    program: ProgramFile,
+    cycles: CyclesFile,
+    modal_groups: GroupsFile,
+    #[serde(default)]
+    refuse: RefuseFile,
+}
+
+/// A drilling-cycle call (Sinumerik `CYCLE81(...)`) and its parameter names.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CycleCall {
+    /// `CYCLE81`.
+    pub name: String,
+    /// Parameter names in order (`RTP`, `RFP`, `SDIS`, `DP`, `DPR`, ...).
+    pub params: Vec<String>,
+}
+
+impl CycleCall {
+    /// Position of parameter `name` in the argument list.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p == name)
+    }
+}
+
+/// A controller dialect, compiled from its TOML description.
+#[derive(Clone, Debug)]
+pub struct Dialect {
+    /// Short name (`fanuc`).
+    pub name: String,
+    /// One line for people.
+    pub description: String,
+    /// File extensions (lower case, no dot) that select it by default.
+    pub extensions: Vec<String>,
+    /// Comment syntax for inserted comments.
+    pub comment: CommentStyle,
+    /// Address letters (upper case); `letters[b]` is true for a known address.
+    pub letters: [bool; 256],
+    /// Lexer choices.
+    pub lex: LexOptions,
+    /// Meaning of a coordinate without a decimal point.
+    pub integer_coordinates: IntegerCoordinates,
+    /// Units at program start.
+    pub initial_units: Units,
+    /// Decimals of the controller's resolution in mm and inch.
+    pub resolution: (usize, usize),
+    /// M codes that end the program.
+    pub end_codes: Vec<Code>,
+    /// G codes selecting inch.
+    pub inch: Vec<Code>,
+    /// G codes selecting mm.
+    pub mm: Vec<Code>,
+    /// G codes selecting absolute distance mode.
+    pub absolute: Vec<Code>,
+    /// G codes selecting incremental distance mode.
+    pub incremental: Vec<Code>,
+    /// Canned-cycle G codes.
+    pub cycles: Vec<Code>,
+    /// G codes cancelling a canned cycle.
+    pub cycle_cancel: Vec<Code>,
+    /// Letter of the repeat count (`K`, `L`), if any.
+    pub repeat_word: Option<u8>,
+    /// Origin of an incremental R.
+    pub incremental_r: IncrementalR,
+    /// Whether Z and R survive a change of cycle code.
+    pub keep_data_across_codes: bool,
+    /// G code: return to the initial level.
+    pub return_initial: Option<Code>,
+    /// G code: return to the R plane.
+    pub return_r: Option<Code>,
+    /// Drilling-cycle calls by name.
+    pub calls: Vec<CycleCall>,
+    /// G0, G1, G2, G3 codes as this dialect writes them.
+    pub motion: Vec<Code>,
+    /// G17, G18, G19.
+    pub plane: Vec<Code>,
+    /// G codes that do not affect hole positions.
+    pub ignored: Vec<Code>,
+    /// Refused G codes and why.
+    pub refuse_g: BTreeMap<Code, String>,
+    /// Refused M codes and why.
+    pub refuse_m: BTreeMap<Code, String>,
+    /// Refused identifiers (upper case) and why.
+    pub refuse_idents: BTreeMap<String, String>,
+}
+
+/// A dialect file that does not describe a usable dialect.
+#[derive(Debug, thiserror::Error)]
+pub enum DialectError {
+    /// The file could not be read.
+    #[error("cannot read dialect file {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed or a field is wrong.
+    #[error("dialect file {path}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+    /// An unknown dialect name.
+    #[error(
+        "unknown dialect `{0}`: use fanuc, linuxcnc, sinumerik, or the path of a dialect file"
+    )]
+    Unknown(String),
+}
+
+const FANUC: &str = include_str!("../../grammars/fanuc.toml");
+const LINUXCNC: &str = include_str!("../../grammars/linuxcnc.toml");
+const SINUMERIK: &str = include_str!("../../grammars/sinumerik.toml");
+
+impl Dialect {
+    /// A shipped dialect by name.
+    pub fn builtin(name: &str) -> Option<Dialect> {
+        let text = match name {
+            "fanuc" => FANUC,
+            "linuxcnc" => LINUXCNC,
+            "sinumerik" => SINUMERIK,
+            _ => return None,
+        };
+        Some(
+            Dialect::from_toml(text, &format!("grammars/{name}.toml"))
+                .expect("shipped dialects are valid"),
+        )
+    }
+
+    /// All shipped dialects.
+    pub fn builtins() -> Vec<Dialect> {
+        ["fanuc", "linuxcnc", "sinumerik"]
+            .iter()
+            .filter_map(|n| Dialect::builtin(n))
+            .collect()
+    }
+
+    /// `--dialect NAME|FILE`: a shipped name or a dialect file.
+    pub fn resolve(spec: &str) -> Result<Dialect, DialectError> {
+        if let Some(d) = Dialect::builtin(spec) {
+            return Ok(d);
+        }
+        let path = Path::new(spec);
+        if spec.ends_with(".toml") || path.exists() {
+            return Dialect::load(path);
+        }
+        Err(DialectError::Unknown(spec.to_string()))
+    }
+
+    /// The default dialect for a program path: by extension, Fanuc for anything else.
+    pub fn for_path(path: &Path) -> Dialect {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .unwrap_or_default();
+        for name in ["linuxcnc", "sinumerik"] {
+            let d = Dialect::builtin(name).expect("shipped");
+            if d.extensions.contains(&ext) {
+                return d;
+            }
+        }
+        Dialect::builtin("fanuc").expect("shipped")
+    }
+
+    /// Loads a user's dialect file.
+    pub fn load(path: &Path) -> Result<Dialect, DialectError> {
+        let text = std::fs::read_to_string(path).map_err(|source| DialectError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Dialect::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Compiles a dialect from TOML text; `path` names it in errors.
+    pub fn from_toml(text: &str, path: &str) -> Result<Dialect, DialectError> {
+        let invalid = |message: String| DialectError::Invalid {
+            path: path.to_string(),
+            message,
+        };
+        let f: DialectFile = toml::from_str(text)
+            .map_err(|e| invalid(e.to_string().trim_end().replace('\n', " ")))?;
+        let codes = |field: &str, letter: u8, list: &[String]| -> Result<Vec<Code>, DialectError> {
+            list.iter()
+                .map(|s| match parse_code(s) {
+                    Some((l, c)) if l == letter => Ok(c),
+                    _ => Err(invalid(format!(
+                        "`{field}`: `{s}` is not a {} code; write it like `{}81`",
+                        letter as char, letter as char
+                    ))),
+                })
+                .collect()
+        };
+        let one = |field: &str, s: &str| -> Result<Option<Code>, DialectError> {
+            if s.is_empty() {
+                Ok(None)
+            } else {
+                Ok(Some(codes(field, b'G', &[s.to_string()])?[0]))
+            }
+        };
+        let mut letters = [false; 256];
+        for b in f.letters.bytes() {
+            if !(b.is_ascii_alphabetic() || b == b'@' || b == b'^') {
+                return Err(invalid(format!(
+                    "`letters`: `{}` is not an address letter",
+                    b as char
+                )));
+            }
+            letters[b.to_ascii_uppercase() as usize] = true;
+        }
+        if f.extensions.is_empty() {
+            return Err(invalid(
+                "`extensions`: give at least one file extension".into(),
+            ));
+        }
+        if f.numbers.resolution_mm > 6 || f.numbers.resolution_inch > 6 {
+            return Err(invalid(
+                "`numbers.resolution_mm`/`resolution_inch`: at most 6 decimals".into(),
+            ));
+        }
+        let repeat_word = match f.cycles.repeat_word.as_bytes() {
+            [] => None,
+            [b] if b.is_ascii_alphabetic() => Some(b.to_ascii_uppercase()),
+            _ => {
+                return Err(invalid(format!(
+                    "`cycles.repeat_word`: `{}` is not one letter",
+                    f.cycles.repeat_word
+                )))
+            }
+        };
+        let cycles = codes("cycles.codes", b'G', &f.cycles.codes)?;
+        let motion = codes("modal_groups.motion", b'G', &f.modal_groups.motion)?;
+        if motion.len() != 4 {
+            return Err(invalid(
+                "`modal_groups.motion`: list G0, G1, G2 and G3 in that order".into(),
+            ));
+        }
+        if let Some(c) = cycles.iter().find(|c| motion.contains(c)) {
+            return Err(invalid(format!(
+                "`cycles.codes`: {} is also a motion code",
+                code_name(b'G', *c)
+            )));
+        }
+        let mut refuse_g = BTreeMap::new();
+        for (k, v) in &f.refuse.g {
+            refuse_g.insert(codes("refuse.g", b'G', std::slice::from_ref(k))?[0], v.clone());
+        }
+        let mut refuse_m = BTreeMap::new();
+        for (k, v) in &f.refuse.m {
+            refuse_m.insert(codes("refuse.m", b'M', std::slice::from_ref(k))?[0], v.clone());
+        }
+        let calls = f
+            .cycles
+            .calls
+            .iter()
+            .map(|(name, params)| CycleCall {
+                name: name.to_ascii_uppercase(),
+                params: params.iter().map(|p| p.to_ascii_uppercase()).collect(),
+            })
+            .collect::<Vec<_>>();
+        for c in &calls {
+            for needed in ["RTP", "RFP", "SDIS", "DP", "DPR"] {
+                if c.index_of(needed).is_none() {
+                    return Err(invalid(format!(
+                        "`cycles.calls.{}`: the parameter list needs {needed}",
+                        c.name
+                    )));
+                }
+            }
+        }
+        Ok(Dialect {
+            name: f.name,
+            description: f.description,
+            extensions: f
+                .extensions
+                .iter()
+                .map(|e| e.trim_start_matches('.').to_ascii_lowercase())
+                .collect(),
+            comment: f.comment,
+            letters,
+            lex: LexOptions {
+                paren_comments: f.lexer.paren_comments,
+                semicolon_comments: f.lexer.semicolon_comments,
+                spaces_in_words: f.lexer.spaces_in_words,
+                assign_words: f.lexer.assign_words,
+                o_words: f.lexer.o_words,
+            },
+            integer_coordinates: f.numbers.integer_coordinates,
+            initial_units: f.program.initial_units,
+            resolution: (f.numbers.resolution_mm, f.numbers.resolution_inch),
+            end_codes: codes("program.end_codes", b'M', &f.program.end_codes)?,
+            inch: codes("program.inch", b'G', &f.program.inch)?,
+            mm: codes("program.mm", b'G', &f.program.mm)?,
+            absolute: codes("program.absolute", b'G', &f.program.absolute)?,
+            incremental: codes("program.incremental", b'G', &f.program.incremental)?,
+            cycles,
+            cycle_cancel: codes("cycles.cancel", b'G', &f.cycles.cancel)?,
+            repeat_word,
+            incremental_r: f.cycles.incremental_r_from,
+            keep_data_across_codes: f.cycles.keep_data_across_codes,
+            return_initial: one("cycles.return_initial", &f.cycles.return_initial)?,
+            return_r: one("cycles.return_r", &f.cycles.return_r)?,
+            calls,
+            motion,
+            plane: codes("modal_groups.plane", b'G', &f.modal_groups.plane)?,
+            ignored: codes("modal_groups.ignored", b'G', &f.modal_groups.ignored)?,
+            refuse_g,
+            refuse_m,
+            refuse_idents: f
+                .refuse
+                .idents
+                .into_iter()
+                .map(|(k, v)| (k.to_ascii_uppercase(), v))
+                .collect(),
+        })
+    }
+
+    /// Decimals of the controller's resolution in `units`.
+    pub fn min_decimals(&self, units: Units) -> usize {
+        match units {
+            Units::Mm => self.resolution.0,
+            Units::Inch => self.resolution.1,
+        }
+    }
+
+    /// The drilling-cycle call named `name` (upper case), if this dialect has it.
+    pub fn call(&self, name: &str) -> Option<&CycleCall> {
+        self.calls.iter().find(|c| c.name == name)
+    }
+
+    /// Writes `text` as a comment of this dialect.
+    pub fn comment(&self, text: &str) -> String {
+        match self.comment {
+            CommentStyle::Parens => format!("({})", text.replace(['(', ')'], "")),
+            CommentStyle::Semicolon => format!("; {text}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_dialects_compile() {
+        for d in Dialect::builtins() {
+            assert!(!d.extensions.is_empty(), "{}", d.name);
+        }
+        assert_eq!(Dialect::for_path(Path::new("a.NGC")).name, "linuxcnc");
+        assert_eq!(Dialect::for_path(Path::new("a.mpf")).name, "sinumerik");
+        assert_eq!(Dialect::for_path(Path::new("a.nc")).name, "fanuc");
+        assert_eq!(Dialect::for_path(Path::new("a")).name, "fanuc");
+    }
+
+    #[test]
+    fn codes_round_trip() {
+        assert_eq!(parse_code("G51.1"), Some((b'G', 511)));
+        assert_eq!(code_name(b'G', 511), "G51.1");
+        assert_eq!(code_name(b'M', 300), "M30");
+    }
+
+    #[test]
+    fn bad_dialect_names_the_field() {
+        let text = FANUC.replace("repeat_word = \"K\"", "repeat_word = \"KK\"");
+        let e = Dialect::from_toml(&text, "mine.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("mine.toml") && e.contains("cycles.repeat_word"),
+            "{e}"
+        );
+        let text = FANUC.replace("name = \"fanuc\"", "name = \"fanuc\"\ncolour = 1");
+        let e = Dialect::from_toml(&text, "mine.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("colour"), "{e}");
+        let text = FANUC.replace("\"G81\", ", "\"X81\", ");
+        let e = Dialect::from_toml(&text, "mine.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cycles.codes") && e.contains("X81"), "{e}");
+    }
+}

@@ -1,0 +1,1078 @@
+//! The interpreter: a modal state machine that walks the blocks of a program and yields
+//! every drill point with the absolute position it drills, in program units.
+//!
+//! It streams: each block is lexed into a reusable buffer, interpreted, and shown to an
+//! [`Observer`] together with the state before and after it, so the same walk serves the
+//! hole listing, the checker and the rewriter. Anything that makes a hole position
+//! unknowable or ambiguous is refused with a diagnostic; refusing is a feature.
+
+use crate::dialect::{
+    code_name, code_of, Code, CycleCall, Dialect, IncrementalR, IntegerCoordinates,
+};
+use crate::syntax::{lex_line, number_at, Diagnostic, Number, Token, TokenKind};
+use crate::units::Units;
+use serde::Serialize;
+
+/// How a hole is drilled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CycleId {
+    /// An ISO canned cycle (`G81`), as its [`Code`].
+    G(Code),
+    /// A drilling-cycle call (`CYCLE81`), as its index in [`Dialect::calls`].
+    Call(usize),
+    /// A feed along the tool axis alone, without a cycle.
+    Explicit,
+}
+
+impl CycleId {
+    /// The name users know it by (`G81`, `CYCLE81`, `explicit`).
+    pub fn name(&self, d: &Dialect) -> String {
+        match self {
+            CycleId::G(c) => code_name(b'G', *c),
+            CycleId::Call(i) => d
+                .calls
+                .get(*i)
+                .map_or("CYCLE?".to_string(), |c| c.name.clone()),
+            CycleId::Explicit => "explicit".to_string(),
+        }
+    }
+}
+
+/// Bits of [`DrillPoint::inherited`].
+pub mod inherit {
+    /// X came from the modal state.
+    pub const X: u8 = 1;
+    /// Y came from the modal state.
+    pub const Y: u8 = 2;
+    /// Z came from the modal state.
+    pub const Z: u8 = 4;
+    /// R came from the modal state.
+    pub const R: u8 = 8;
+}
+
+/// One drilling operation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DrillPoint {
+    /// 0-based, in program order.
+    pub index: usize,
+    /// 1-based line of the block that drills.
+    pub line: u32,
+    /// Byte offset of that block.
+    #[serde(skip)]
+    pub block: u32,
+    /// The cycle.
+    #[serde(skip)]
+    pub cycle: CycleId,
+    /// Absolute X of the hole, program units.
+    pub x: f64,
+    /// Absolute Y of the hole, program units.
+    pub y: f64,
+    /// Absolute Z of the hole bottom, program units.
+    pub z: f64,
+    /// Absolute Z where the drilling feed starts (the R plane), program units.
+    pub r: f64,
+    /// Program units in force at the hole.
+    pub units: Units,
+    /// Which values were inherited modally ([`inherit`] bits).
+    pub inherited: u8,
+    /// Which repeat of its block (0 for the first; K/L repeats count up).
+    pub repeat: u32,
+}
+
+/// An address word of a block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Word {
+    /// Upper-case letter (`@` and `^` for LinuxCNC polar words).
+    pub letter: u8,
+    /// Index of its token in [`BlockView::tokens`].
+    pub tok: usize,
+    /// Its value, when it is a literal number.
+    pub num: Option<Number>,
+}
+
+/// The motion modes of the interpreter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// G0.
+    Rapid,
+    /// G1.
+    Feed,
+    /// G2/G3.
+    Arc,
+    /// A canned cycle.
+    Cycle(Code),
+    /// No motion mode (after G80).
+    None,
+}
+
+/// What a canned-cycle block did, for the rewriter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CycleExec {
+    /// The cycle's code.
+    pub code: Code,
+    /// First block of a cycle series (the mode was entered here).
+    pub series_start: bool,
+    /// Absolute R plane.
+    pub r: f64,
+    /// Absolute hole bottom.
+    pub z: f64,
+    /// Incremental mode: R was measured from this Z.
+    pub r_base: f64,
+    /// The repeat count.
+    pub repeat: u32,
+    /// X and Y increment per repeat (incremental mode), else zero.
+    pub step: [f64; 2],
+}
+
+/// A position: each axis known or not.
+pub type Position = [Option<f64>; 3];
+
+/// One interpreted block, as shown to an [`Observer`].
+pub struct BlockView<'a> {
+    /// The whole source.
+    pub src: &'a [u8],
+    /// The block's tokens (offsets into `src`), newline included.
+    pub tokens: &'a [Token],
+    /// Its address words.
+    pub words: &'a [Word],
+    /// 1-based line number.
+    pub line: u32,
+    /// Byte offset of the block.
+    pub start: usize,
+    /// Units in force.
+    pub units: Units,
+    /// G91 in force.
+    pub incremental: bool,
+    /// Position before the block.
+    pub before: Position,
+    /// Position after the block.
+    pub after: Position,
+    /// The motion this block executed: `Some(Rapid|Feed|Arc)` for a move with axis words,
+    /// `Some(Cycle)` for a cycle that drilled, `None` for no motion.
+    pub motion: Option<Motion>,
+    /// The cycle details when a canned cycle ran.
+    pub cycle: Option<CycleExec>,
+    /// Holes drilled by this block.
+    pub holes: &'a [DrillPoint],
+    /// This block deepens the explicit hole with this index to the given Z.
+    pub extends: Option<(usize, f64)>,
+    /// The Sinumerik call in force or in this block, with its argument token index.
+    pub call: Option<CallView>,
+}
+
+/// The drilling-cycle call that drilled a hole in this block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CallView {
+    /// Index in [`Dialect::calls`].
+    pub call: usize,
+    /// Byte range of the `(...)` argument list in the source.
+    pub args: std::ops::Range<usize>,
+    /// The call is in this very block (not modal from an earlier MCALL).
+    pub here: bool,
+}
+
+/// Sees every block the interpreter executes.
+pub trait Observer {
+    /// Called once per block, in program order, until the program ends.
+    fn block(&mut self, view: &BlockView<'_>);
+}
+
+/// Collects the holes of a program.
+#[derive(Default)]
+pub struct HoleCollector {
+    /// The holes, in program order.
+    pub holes: Vec<DrillPoint>,
+}
+
+impl Observer for HoleCollector {
+    fn block(&mut self, view: &BlockView<'_>) {
+        self.holes.extend_from_slice(view.holes);
+        if let Some((i, z)) = view.extends {
+            self.holes[i].z = z;
+        }
+    }
+}
+
+/// What a run found besides the holes.
+#[derive(Clone, Debug, Default)]
+pub struct Outcome {
+    /// Errors and warnings, in source order.
+    pub diagnostics: Vec<Diagnostic>,
+    /// Number of holes.
+    pub holes: usize,
+    /// Number of blocks read.
+    pub blocks: usize,
+    /// Byte offset where interpretation stopped (M2/M30 or the closing `%`), if it did.
+    pub ended_at: Option<usize>,
+}
+
+impl Outcome {
+    /// Whether any diagnostic is an error.
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics
+            .iter()
+            .any(|d| d.severity == crate::syntax::Severity::Error)
+    }
+}
+
+/// Interprets `src` and collects its holes.
+pub fn holes(src: &[u8], dialect: &Dialect) -> (Vec<DrillPoint>, Outcome) {
+    let mut c = HoleCollector::default();
+    let out = run(src, dialect, &mut c);
+    (c.holes, out)
+}
+
+#[derive(Clone)]
+struct CallState {
+    call: usize,
+    args: std::ops::Range<usize>,
+    rfp: f64,
+    sdis: f64,
+    depth: f64,
+}
+
+struct State {
+    units: Units,
+    incremental: bool,
+    plane: usize,
+    motion: Motion,
+    pos: Position,
+    cycle_z: Option<f64>,
+    cycle_r: Option<f64>,
+    initial_level: Option<f64>,
+    retract_r: bool,
+    repeat_default: u32,
+    mcall: Option<CallState>,
+    last_plunge: Option<(usize, [f64; 2])>,
+}
+
+struct Interp<'d> {
+    d: &'d Dialect,
+    st: State,
+    diags: Vec<Diagnostic>,
+    holes_emitted: usize,
+    ended: bool,
+    seen_content: bool,
+}
+
+fn axis_of(letter: u8) -> Option<usize> {
+    match letter {
+        b'X' => Some(0),
+        b'Y' => Some(1),
+        b'Z' => Some(2),
+        _ => None,
+    }
+}
+
+/// Walks the whole program, showing each block to `obs`. Never panics on any input.
+pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
+    let mut it = Interp {
+        d: dialect,
+        st: State {
+            units: dialect.initial_units,
+            incremental: false,
+            plane: 0,
+            motion: Motion::None,
+            pos: [None; 3],
+            cycle_z: None,
+            cycle_r: None,
+            initial_level: None,
+            retract_r: false,
+            repeat_default: 1,
+            mcall: None,
+            last_plunge: None,
+        },
+        diags: Vec::new(),
+        holes_emitted: 0,
+        ended: false,
+        seen_content: false,
+    };
+    let mut tokens = Vec::with_capacity(32);
+    let mut words = Vec::with_capacity(16);
+    let mut holes = Vec::with_capacity(4);
+    let mut lex_diags = Vec::new();
+    let mut pos = 0;
+    let mut line = 0u32;
+    let mut outcome = Outcome::default();
+    while pos < src.len() {
+        line += 1;
+        tokens.clear();
+        lex_diags.clear();
+        let start = pos;
+        pos = lex_line(src, pos, &dialect.lex, &mut tokens, &mut lex_diags);
+        outcome.blocks += 1;
+        if it.ended {
+            continue;
+        }
+        it.diags.append(&mut lex_diags);
+        words.clear();
+        holes.clear();
+        it.block(src, start, line, &tokens, &mut words, &mut holes, obs);
+        if it.ended && outcome.ended_at.is_none() {
+            outcome.ended_at = Some(pos);
+        }
+    }
+    outcome.diagnostics = it.diags;
+    outcome.holes = it.holes_emitted;
+    outcome
+}
+
+impl Interp<'_> {
+    fn err(&mut self, range: std::ops::Range<usize>, msg: String, help: &str) {
+        self.diags
+            .push(Diagnostic::error(range, msg).with_help(help));
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn block(
+        &mut self,
+        src: &[u8],
+        start: usize,
+        line: u32,
+        tokens: &[Token],
+        words: &mut Vec<Word>,
+        holes: &mut Vec<DrillPoint>,
+        obs: &mut impl Observer,
+    ) {
+        let d = self.d;
+        let significant = tokens.iter().position(|t| {
+            !matches!(
+                t.kind,
+                TokenKind::Space | TokenKind::Newline | TokenKind::Comment
+            )
+        });
+        let Some(first) = significant else {
+            return;
+        };
+        if tokens[first].kind == TokenKind::Percent {
+            if self.seen_content {
+                self.ended = true;
+            }
+            return;
+        }
+        let block_delete = tokens[first].kind == TokenKind::BlockDelete;
+        let assignment = tokens.iter().any(|t| t.kind == TokenKind::Assign);
+
+        // Gather the words and the non-word tokens.
+        let mut mcall_here = false;
+        let mut call_here: Option<(usize, usize)> = None; // (call index, args token index)
+        let mut call_token: Option<usize> = None;
+        for (ti, t) in tokens.iter().enumerate() {
+            let r = t.range();
+            match t.kind {
+                TokenKind::Word => {
+                    self.seen_content = true;
+                    let b = src[r.start];
+                    let letter = b.to_ascii_uppercase();
+                    let mut vs = r.start + 1;
+                    if src.get(vs) == Some(&b'=') {
+                        vs += 1;
+                    }
+                    let num = number_at(src, vs, r.end, d.lex.spaces_in_words)
+                        .filter(|n| n.range.end == r.end);
+                    words.push(Word {
+                        letter,
+                        tok: ti,
+                        num,
+                    });
+                }
+                TokenKind::Ident => {
+                    self.seen_content = true;
+                    let name = String::from_utf8_lossy(t.bytes(src)).to_ascii_uppercase();
+                    if name == "MCALL" && !d.calls.is_empty() {
+                        mcall_here = true;
+                    } else if let Some(ci) = d.calls.iter().position(|c| c.name == name) {
+                        match tokens.get(ti + 1) {
+                            Some(a) if a.kind == TokenKind::Args => call_here = Some((ci, ti + 1)),
+                            _ => self.err(
+                                r,
+                                format!("`{name}` needs its argument list"),
+                                "write the call as `CYCLE81(RTP, RFP, SDIS, DP, DPR)`",
+                            ),
+                        }
+                        call_token = Some(ti);
+                    } else if let Some(why) = d.refuse_idents.get(&name) {
+                        self.err(
+                            r,
+                            format!("`{name}` is refused: {why}"),
+                            "rewrite the program without it, then run holecomp again",
+                        );
+                    } else if !d.calls.is_empty() {
+                        self.err(r, format!("`{name}` looks like a subprogram call, which can place holes holecomp cannot see"), "expand the subprogram into this program before correcting");
+                    } else {
+                        self.err(
+                            r,
+                            format!("unknown word `{name}`"),
+                            "remove it or put it in a comment",
+                        );
+                    }
+                }
+                TokenKind::OWord => {
+                    self.seen_content = true;
+                    let text = String::from_utf8_lossy(t.bytes(src)).to_string();
+                    self.err(r, format!("o-word `{text}`: subroutines, loops and conditionals are not supported"), "expand the o-word code into plain blocks before correcting");
+                }
+                TokenKind::Param | TokenKind::Expr | TokenKind::Number if !assignment => {
+                    let text = String::from_utf8_lossy(t.bytes(src)).to_string();
+                    self.err(
+                        r,
+                        format!("unexpected `{text}` outside a word"),
+                        "attach the value to an address (`X12.5`) or remove it",
+                    );
+                }
+                TokenKind::Args if call_token.is_none() => {}
+                _ => {}
+            }
+        }
+        if assignment {
+            // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric words that
+            // would use it are refused where they stand.
+            return;
+        }
+
+        // Check each word and sort out the G and M codes.
+        let mut new_motion: Option<Motion> = None;
+        let mut has_cycle_code = false;
+        let mut machine_coords = false;
+        let mut end_after = false;
+        let mut axis: [Option<usize>; 3] = [None; 3]; // word index per axis
+        let mut r_word: Option<usize> = None;
+        let mut repeat_word: Option<usize> = None;
+        let mut new_units = None;
+        #[allow(clippy::needless_range_loop)]
+        for wi in 0..words.len() {
+            let w = &words[wi];
+            let r = tokens[w.tok].range();
+            let text = String::from_utf8_lossy(&src[r.clone()]).to_string();
+            let letter = w.letter;
+            if !d.letters[letter as usize] {
+                self.err(
+                    r,
+                    format!(
+                        "unknown word `{text}`: `{}` is not an address of the {} dialect",
+                        letter as char, d.name
+                    ),
+                    "remove it or put it in a comment",
+                );
+                continue;
+            }
+            if letter == b'@' || letter == b'^' {
+                self.err(r, format!("polar coordinate `{text}` makes the hole position depend on a radius and an angle"), "write Cartesian X and Y instead");
+                continue;
+            }
+            let Some(n) = w.num.clone() else {
+                if matches!(
+                    letter,
+                    b'X' | b'Y' | b'Z' | b'R' | b'G' | b'M' | b'K' | b'L' | b'N'
+                ) {
+                    self.err(r, format!("parametric value in `{text}`: holecomp needs the literal number to know where the hole is"), "evaluate the parameters or expressions and write plain numbers");
+                }
+                continue;
+            };
+            match letter {
+                b'G' => {
+                    let c = code_of(n.value);
+                    if let Some(why) = d.refuse_g.get(&c) {
+                        self.err(
+                            r,
+                            format!("`{text}` is refused: {why}"),
+                            "rewrite the program without it, then run holecomp again",
+                        );
+                    } else if let Some(i) = d.motion.iter().position(|m| *m == c) {
+                        new_motion =
+                            Some([Motion::Rapid, Motion::Feed, Motion::Arc, Motion::Arc][i]);
+                    } else if d.cycles.contains(&c) {
+                        new_motion = Some(Motion::Cycle(c));
+                        has_cycle_code = true;
+                    } else if d.cycle_cancel.contains(&c) {
+                        new_motion = Some(Motion::None);
+                    } else if d.inch.contains(&c) {
+                        new_units = Some(Units::Inch);
+                    } else if d.mm.contains(&c) {
+                        new_units = Some(Units::Mm);
+                    } else if d.absolute.contains(&c) {
+                        self.st.incremental = false;
+                    } else if d.incremental.contains(&c) {
+                        self.st.incremental = true;
+                    } else if let Some(i) = d.plane.iter().position(|p| *p == c) {
+                        self.st.plane = i;
+                    } else if Some(c) == d.return_initial {
+                        self.st.retract_r = false;
+                    } else if Some(c) == d.return_r {
+                        self.st.retract_r = true;
+                    } else if c == 530 {
+                        machine_coords = true;
+                    } else if !d.ignored.contains(&c) {
+                        self.err(r, format!("G code `{text}` is not known to the {} dialect", d.name), "if it does not move the machine or change coordinates, list it under `modal_groups.ignored` in a dialect file (--dialect FILE)");
+                    }
+                }
+                b'M' => {
+                    let c = code_of(n.value);
+                    if let Some(why) = d.refuse_m.get(&c) {
+                        self.err(
+                            r,
+                            format!("`{text}` is refused: {why}"),
+                            "rewrite the program without it, then run holecomp again",
+                        );
+                    } else if d.end_codes.contains(&c) {
+                        end_after = true;
+                    }
+                }
+                b'X' | b'Y' | b'Z' | b'R' => {
+                    if !n.has_point && d.integer_coordinates == IntegerCoordinates::Refuse {
+                        self.err(r, format!("`{text}` has no decimal point: on {} controls it may mean least increments (e.g. 0.001 mm each) rather than whole units", d.name), &format!("write `{text}.` for whole units"));
+                    }
+                    if letter == b'R' {
+                        r_word = Some(wi);
+                    } else {
+                        axis[axis_of(letter).unwrap_or(0)] = Some(wi);
+                    }
+                }
+                b'L' if d.repeat_word != Some(b'L') && !d.calls.is_empty() => {
+                    self.err(r, format!("`{text}` is a subprogram call, which can place holes holecomp cannot see"), "expand the subprogram into this program before correcting");
+                }
+                _ => {}
+            }
+            if Some(letter) == d.repeat_word {
+                repeat_word = Some(wi);
+            }
+        }
+
+        if let Some(u) = new_units {
+            if u != self.st.units {
+                let f = self.st.units.factor_to(u);
+                let conv = |v: &mut Option<f64>| {
+                    if let Some(x) = v {
+                        *x *= f;
+                    }
+                };
+                for p in self.st.pos.iter_mut() {
+                    conv(p);
+                }
+                conv(&mut self.st.initial_level);
+                if !self.st.incremental {
+                    conv(&mut self.st.cycle_z);
+                    conv(&mut self.st.cycle_r);
+                }
+                self.st.units = u;
+            }
+        }
+
+        let before = self.st.pos;
+        let value = |wi: Option<usize>| wi.and_then(|i| words[i].num.as_ref().map(|n| n.value));
+        let mut motion_done = None;
+        let mut cycle_exec = None;
+        let mut extends = None;
+
+        if let Some(m) = new_motion {
+            let was = self.st.motion;
+            match m {
+                Motion::Cycle(_) => {
+                    if !matches!(was, Motion::Cycle(_)) {
+                        self.st.cycle_z = None;
+                        self.st.cycle_r = None;
+                        self.st.initial_level = None;
+                    } else if was != m && !d.keep_data_across_codes {
+                        self.st.cycle_z = None;
+                        self.st.cycle_r = None;
+                    }
+                }
+                _ => {
+                    self.st.cycle_z = None;
+                    self.st.cycle_r = None;
+                    self.st.initial_level = None;
+                }
+            }
+            self.st.motion = m;
+        }
+        let has_axis = axis.iter().any(|a| a.is_some());
+        let block_range = start..tokens.last().map_or(start, |t| t.end as usize);
+        let first_range = tokens[first].range();
+
+        if let Motion::Cycle(code) = self.st.motion {
+            if has_cycle_code || has_axis {
+                if machine_coords {
+                    self.err(
+                        first_range.clone(),
+                        "G53 cannot stand in a block with a canned cycle".into(),
+                        "move in machine coordinates in a block of its own",
+                    );
+                } else if self.st.plane != 0 {
+                    self.err(
+                        first_range.clone(),
+                        format!(
+                            "canned cycle {} in G18/G19: only the XY plane (G17) is supported",
+                            code_name(b'G', code)
+                        ),
+                        "drill in G17 with the tool along Z",
+                    );
+                } else {
+                    self.cycle(
+                        code,
+                        has_cycle_code,
+                        &axis,
+                        r_word,
+                        repeat_word,
+                        words,
+                        tokens,
+                        src,
+                        start,
+                        line,
+                        holes,
+                        &block_range,
+                        &mut cycle_exec,
+                    );
+                    if cycle_exec.is_some() {
+                        motion_done = Some(self.st.motion);
+                    }
+                }
+            }
+        } else if has_axis {
+            let mut target = self.st.pos;
+            let mut ok = true;
+            for a in 0..3 {
+                if let Some(v) = value(axis[a]) {
+                    if machine_coords {
+                        target[a] = None;
+                    } else if self.st.incremental {
+                        match self.st.pos[a] {
+                            Some(p) => target[a] = Some(p + v),
+                            None => {
+                                ok = false;
+                                let r = tokens[words[axis[a].unwrap_or(0)].tok].range();
+                                self.err(r, format!("incremental move along {} from an unknown position", ["X", "Y", "Z"][a]), "give an absolute (G90) position on this axis before the first G91 move");
+                            }
+                        }
+                    } else {
+                        target[a] = Some(v);
+                    }
+                }
+            }
+            if ok {
+                // Explicit drilling: a feed along Z alone, downwards, from a known XY.
+                let z_only = axis[2].is_some() && axis[0].is_none() && axis[1].is_none();
+                if self.st.motion == Motion::Feed && z_only && !machine_coords {
+                    if let (Some(x), Some(y), Some(z0), Some(z1)) =
+                        (before[0], before[1], before[2], target[2])
+                    {
+                        if z1 < z0 {
+                            match self.st.last_plunge {
+                                Some((i, xy)) if xy == [x, y] => extends = Some((i, z1)),
+                                _ => {
+                                    let inherited = inherit::X | inherit::Y;
+                                    self.emit(
+                                        holes,
+                                        line,
+                                        start,
+                                        CycleId::Explicit,
+                                        [x, y, z1, z0],
+                                        inherited,
+                                        0,
+                                    );
+                                    self.st.last_plunge = holes.last().map(|h| (h.index, [x, y]));
+                                }
+                            }
+                        }
+                    }
+                }
+                self.st.pos = target;
+                motion_done = Some(self.st.motion);
+                if !(self.st.motion == Motion::Feed && z_only) {
+                    self.st.last_plunge = None;
+                }
+                // A Z-only move upward keeps the plunge open: a retract and a second plunge
+                // are a new hole, so only consecutive downward feeds merge.
+                if z_only && extends.is_none() && holes.is_empty() {
+                    self.st.last_plunge = None;
+                }
+            }
+        }
+
+        // Sinumerik drilling calls: modal (MCALL) after every move, or once in place.
+        if !d.calls.is_empty() {
+            self.calls(
+                mcall_here,
+                call_here,
+                tokens,
+                src,
+                start,
+                line,
+                motion_done.is_some() && has_axis,
+                holes,
+                &first_range,
+            );
+        }
+
+        if block_delete && !holes.is_empty() {
+            self.diags.push(
+                Diagnostic::warning(
+                    first_range.clone(),
+                    "hole on a block-delete line: it is drilled only when block delete is off"
+                        .to_string(),
+                )
+                .with_help("holecomp corrects it as if block delete were off"),
+            );
+        }
+
+        let call_view = self.st.mcall.as_ref().map(|c| CallView {
+            call: c.call,
+            args: c.args.clone(),
+            here: call_here.is_some(),
+        });
+        let view = BlockView {
+            src,
+            tokens,
+            words,
+            line,
+            start,
+            units: self.st.units,
+            incremental: self.st.incremental,
+            before,
+            after: self.st.pos,
+            motion: motion_done,
+            cycle: cycle_exec,
+            holes,
+            extends,
+            call: call_view,
+        };
+        obs.block(&view);
+        if end_after {
+            self.ended = true;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn emit(
+        &mut self,
+        holes: &mut Vec<DrillPoint>,
+        line: u32,
+        start: usize,
+        cycle: CycleId,
+        p: [f64; 4],
+        inherited: u8,
+        repeat: u32,
+    ) {
+        holes.push(DrillPoint {
+            index: self.holes_emitted,
+            line,
+            block: start as u32,
+            cycle,
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            r: p[3],
+            units: self.st.units,
+            inherited,
+            repeat,
+        });
+        self.holes_emitted += 1;
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn cycle(
+        &mut self,
+        code: Code,
+        has_cycle_code: bool,
+        axis: &[Option<usize>; 3],
+        r_word: Option<usize>,
+        repeat_word: Option<usize>,
+        words: &[Word],
+        tokens: &[Token],
+        src: &[u8],
+        start: usize,
+        line: u32,
+        holes: &mut Vec<DrillPoint>,
+        block_range: &std::ops::Range<usize>,
+        exec: &mut Option<CycleExec>,
+    ) {
+        let _ = src;
+        let name = code_name(b'G', code);
+        let value = |wi: Option<usize>| wi.and_then(|i| words[i].num.as_ref().map(|n| n.value));
+        let wrange = |wi: usize| tokens[words[wi].tok].range();
+        let series_start = self.st.initial_level.is_none();
+        if series_start {
+            self.st.initial_level = self.st.pos[2];
+        }
+        let mut inherited = 0;
+        let z_raw = match value(axis[2]) {
+            Some(v) => v,
+            None => match self.st.cycle_z {
+                Some(v) => {
+                    inherited |= inherit::Z;
+                    v
+                }
+                None => {
+                    self.err(
+                        block_range.clone(),
+                        format!("{name}: the hole bottom Z is not given"),
+                        "give Z in the first block of the cycle",
+                    );
+                    return;
+                }
+            },
+        };
+        let r_raw = match value(r_word) {
+            Some(v) => v,
+            None => match self.st.cycle_r {
+                Some(v) => {
+                    inherited |= inherit::R;
+                    v
+                }
+                None => {
+                    self.err(
+                        block_range.clone(),
+                        format!("{name}: the R plane is not given"),
+                        "give R in the first block of the cycle",
+                    );
+                    return;
+                }
+            },
+        };
+        let repeat = match repeat_word {
+            Some(wi) => {
+                let v = value(Some(wi)).unwrap_or(1.0);
+                if v < 0.0 || v.fract() != 0.0 || v > 1.0e6 {
+                    self.err(
+                        wrange(wi),
+                        format!(
+                            "repeat count `{}` is not a whole number",
+                            String::from_utf8_lossy(&src[wrange(wi)])
+                        ),
+                        "write the repeat count as a whole number, e.g. `K4`",
+                    );
+                    return;
+                }
+                v as u32
+            }
+            None => self.st.repeat_default,
+        };
+        let (r_abs, z_abs, base, step);
+        let mut xy = [self.st.pos[0], self.st.pos[1]];
+        if self.st.incremental {
+            let b = match self.d.incremental_r {
+                IncrementalR::BlockStart => self.st.pos[2],
+                IncrementalR::InitialLevel => self.st.initial_level,
+            };
+            let Some(b) = b else {
+                self.err(
+                    block_range.clone(),
+                    format!("{name} in G91 from an unknown Z: R is measured from it"),
+                    "give an absolute Z (G90) before the cycle",
+                );
+                return;
+            };
+            base = b;
+            r_abs = b + r_raw;
+            z_abs = r_abs + z_raw;
+            step = [value(axis[0]).unwrap_or(0.0), value(axis[1]).unwrap_or(0.0)];
+        } else {
+            base = 0.0;
+            r_abs = r_raw;
+            z_abs = z_raw;
+            step = [0.0, 0.0];
+            for a in 0..2 {
+                if let Some(v) = value(axis[a]) {
+                    xy[a] = Some(v);
+                }
+            }
+        }
+        if axis[0].is_none() {
+            inherited |= inherit::X;
+        }
+        if axis[1].is_none() {
+            inherited |= inherit::Y;
+        }
+        if r_abs < z_abs {
+            self.err(
+                block_range.clone(),
+                format!("{name}: the R plane ({r_abs}) is below the hole bottom ({z_abs})"),
+                "check the signs of R and Z",
+            );
+            return;
+        }
+        let (Some(mut x), Some(mut y)) = (xy[0], xy[1]) else {
+            self.err(
+                block_range.clone(),
+                format!("{name}: the hole position is unknown (no X/Y given so far)"),
+                "give absolute X and Y before or in the cycle block",
+            );
+            return;
+        };
+        let _ = has_cycle_code;
+        for k in 0..repeat {
+            x += step[0];
+            y += step[1];
+            self.emit(
+                holes,
+                line,
+                start,
+                CycleId::G(code),
+                [x, y, z_abs, r_abs],
+                inherited,
+                k,
+            );
+        }
+        let old = self.st.pos[2].map(|z| z.max(r_abs));
+        let clear = if self.st.retract_r {
+            Some(r_abs)
+        } else {
+            match self.d.incremental_r {
+                IncrementalR::BlockStart => old,
+                IncrementalR::InitialLevel => self.st.initial_level.map(|z| z.max(r_abs)).or(old),
+            }
+        };
+        if repeat > 0 {
+            self.st.pos = [Some(x), Some(y), clear];
+        }
+        self.st.cycle_z = Some(z_raw);
+        self.st.cycle_r = Some(r_raw);
+        self.st.last_plunge = None;
+        *exec = Some(CycleExec {
+            code,
+            series_start,
+            r: r_abs,
+            z: z_abs,
+            r_base: base,
+            repeat,
+            step,
+        });
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn calls(
+        &mut self,
+        mcall_here: bool,
+        call_here: Option<(usize, usize)>,
+        tokens: &[Token],
+        src: &[u8],
+        start: usize,
+        line: u32,
+        moved: bool,
+        holes: &mut Vec<DrillPoint>,
+        first_range: &std::ops::Range<usize>,
+    ) {
+        let parsed = match call_here {
+            Some((ci, ai)) => {
+                let call = &self.d.calls[ci];
+                match parse_call(call, src, tokens[ai].range()) {
+                    Ok(p) => Some(CallState {
+                        call: ci,
+                        args: tokens[ai].range(),
+                        rfp: p.0,
+                        sdis: p.1,
+                        depth: p.2,
+                    }),
+                    Err((range, msg)) => {
+                        self.err(range, msg, "write each cycle parameter as a plain number");
+                        return;
+                    }
+                }
+            }
+            None => None,
+        };
+        if mcall_here {
+            if let Some(p) = parsed {
+                self.st.mcall = Some(p);
+            } else {
+                self.st.mcall = None;
+            }
+            return;
+        }
+        let drill = match parsed {
+            Some(p) => Some(p),
+            None if moved => self.st.mcall.clone(),
+            None => None,
+        };
+        if let Some(c) = drill {
+            if self.st.plane != 0 {
+                self.err(
+                    first_range.clone(),
+                    "drilling cycle in G18/G19: only the XY plane (G17) is supported".into(),
+                    "drill in G17 with the tool along Z",
+                );
+                return;
+            }
+            match (self.st.pos[0], self.st.pos[1]) {
+                (Some(x), Some(y)) => {
+                    self.emit(
+                        holes,
+                        line,
+                        start,
+                        CycleId::Call(c.call),
+                        [x, y, c.depth, c.rfp + c.sdis],
+                        0,
+                        0,
+                    );
+                }
+                _ => self.err(
+                    first_range.clone(),
+                    "drilling cycle at an unknown position (no X/Y given so far)".into(),
+                    "give absolute X and Y before the cycle",
+                ),
+            }
+        }
+    }
+}
+
+/// Reads a drilling-cycle argument list: (RFP, SDIS, depth) with depth = DP, or RFP − DPR.
+fn parse_call(
+    call: &CycleCall,
+    src: &[u8],
+    args: std::ops::Range<usize>,
+) -> Result<(f64, f64, f64), (std::ops::Range<usize>, String)> {
+    let inner = (args.start + 1)..(args.end - 1);
+    let mut vals: Vec<Option<f64>> = Vec::new();
+    let mut s = inner.start;
+    for i in inner.start..=inner.end {
+        if i == inner.end || src[i] == b',' {
+            let mut a = s;
+            let mut b = i;
+            while a < b && matches!(src[a], b' ' | b'\t') {
+                a += 1;
+            }
+            while b > a && matches!(src[b - 1], b' ' | b'\t') {
+                b -= 1;
+            }
+            if a == b {
+                vals.push(None);
+            } else {
+                match number_at(src, a, b, false) {
+                    Some(n) if n.range.end == b => vals.push(Some(n.value)),
+                    _ => {
+                        let name = call
+                            .params
+                            .get(vals.len())
+                            .cloned()
+                            .unwrap_or_else(|| format!("argument {}", vals.len() + 1));
+                        return Err((
+                            a..b,
+                            format!(
+                                "{} parameter {name} `{}` is not a plain number",
+                                call.name,
+                                String::from_utf8_lossy(&src[a..b])
+                            ),
+                        ));
+                    }
+                }
+            }
+            s = i + 1;
+        }
+    }
+    let get = |name: &str| {
+        call.index_of(name)
+            .and_then(|i| vals.get(i).copied().flatten())
+    };
+    let Some(rfp) = get("RFP") else {
+        return Err((args, format!("{} needs the reference plane RFP", call.name)));
+    };
+    let sdis = get("SDIS").unwrap_or(0.0).abs();
+    let depth = match (get("DP"), get("DPR")) {
+        (Some(dp), _) => dp,
+        (None, Some(dpr)) => rfp - dpr.abs(),
+        (None, None) => return Err((args, format!("{} needs the depth DP or DPR", call.name))),
+    };
+    Ok((rfp, sdis, depth))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,57 @@
+//! Turns diagnostics into the text a user reads: `file:line:col`, the source line, a
+//! caret under the problem, and what to do.
+
+use crate::syntax::{Diagnostic, LineIndex, Severity};
+
+/// Renders one diagnostic with a source snippet.
+pub fn diagnostic(path: &str, src: &[u8], index: &LineIndex, d: &Diagnostic) -> String {
+    let start = d.range.start.min(src.len());
+    let (line, col) = index.line_col(start);
+    let kind = match d.severity {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    };
+    let mut out = format!("{path}:{line}:{col}: {kind}: {}\n", d.message);
+    let lr = index.line_range(src, line);
+    let text: String = src[lr.clone()]
+        .iter()
+        .map(|&b| {
+            if b.is_ascii_graphic() || b == b' ' {
+                b as char
+            } else if b == b'\t' {
+                ' '
+            } else {
+                '?'
+            }
+        })
+        .collect();
+    let width = d.range.end.min(lr.end).saturating_sub(start).max(1);
+    let gutter = line.to_string().len();
+    out.push_str(&format!(
+        "{:gutter$} |\n{line} | {text}\n{:gutter$} | {}{}\n",
+        "",
+        "",
+        " ".repeat(col - 1),
+        "^".repeat(width)
+    ));
+    if let Some(h) = &d.help {
+        out.push_str(&format!("{:gutter$} = help: {h}\n", ""));
+    }
+    out
+}
+
+/// Renders every diagnostic, at most `limit` of them, then a count of the rest.
+pub fn diagnostics(path: &str, src: &[u8], diags: &[Diagnostic], limit: usize) -> String {
+    let index = LineIndex::new(src);
+    let mut out = String::new();
+    for d in diags.iter().take(limit) {
+        out.push_str(&diagnostic(path, src, &index, d));
+    }
+    if diags.len() > limit {
+        out.push_str(&format!(
+            "{path}: and {} more problems not shown\n",
+            diags.len() - limit
+        ));
+    }
+    out
+}

@@ -1,0 +1,982 @@
+//! The rewriter: moves holes by patching byte ranges of the original program.
+//!
+//! A rewrite is a list of non-overlapping [`Patch`]es applied to the original bytes; no
+//! patch means the input, unchanged. The rewriter walks the program with the interpreter
+//! and simulates the *corrected* program's own modal state beside the original's, so that
+//! a hole that relied on a modal value gets the words it now needs, incremental (G91)
+//! words are recomputed from corrected absolute positions, and no other motion changes:
+//!
+//! - a hole's X, Y, Z and R are written where they stand, or inserted where the hole
+//!   inherited them and the corrected program's modal value would now be wrong;
+//! - a non-hole move keeps the absolute end point of every axis it names; a move in the
+//!   plane (X or Y named) also gets back the original X/Y it inherited, while a Z-only
+//!   move (a retract) rises straight above the corrected hole;
+//! - a K/L repeat whose holes move differently is expanded into one block per hole;
+//! - explicit drilling (G0 X Y, then G1 Z down) moves the positioning block and the plunge.
+
+pub mod format;
+
+use crate::dialect::{Dialect, IncrementalR};
+use crate::interp::{self, BlockView, CycleId, DrillPoint, Motion, Observer, Position};
+use crate::syntax::{Diagnostic, Number, TokenKind};
+use format::{format_number, value_of, Style};
+use std::ops::Range;
+
+/// Replace `range` of the original bytes by `text` (an empty range inserts).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Patch {
+    /// Byte range of the original to replace.
+    pub range: Range<usize>,
+    /// The new bytes.
+    pub text: String,
+}
+
+/// Two patches that would touch the same bytes.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("overlapping patches at bytes {0:?} and {1:?}")]
+pub struct OverlapError(pub Range<usize>, pub Range<usize>);
+
+/// Applies `patches` to `src`. Patches are sorted by position (inserts at one offset
+/// keep their order); overlapping patches are refused.
+pub fn apply(src: &[u8], patches: &[Patch]) -> Result<Vec<u8>, OverlapError> {
+    let mut order: Vec<usize> = (0..patches.len()).collect();
+    order.sort_by_key(|&i| {
+        (
+            patches[i].range.start,
+            patches[i].range.end > patches[i].range.start,
+            i,
+        )
+    });
+    let extra: usize = patches.iter().map(|p| p.text.len()).sum();
+    let mut out = Vec::with_capacity(src.len() + extra);
+    let mut at = 0;
+    let mut last: Option<&Range<usize>> = None;
+    for i in order {
+        let p = &patches[i];
+        if p.range.start < at || p.range.end > src.len() || p.range.start > p.range.end {
+            return Err(OverlapError(last.cloned().unwrap_or(0..0), p.range.clone()));
+        }
+        out.extend_from_slice(&src[at..p.range.start]);
+        out.extend_from_slice(p.text.as_bytes());
+        at = p.range.end;
+        last = Some(&p.range);
+    }
+    out.extend_from_slice(&src[at..]);
+    Ok(out)
+}
+
+/// Where a hole should be drilled: absolute, in the program's units at the hole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Target {
+    /// Hole X.
+    pub x: f64,
+    /// Hole Y.
+    pub y: f64,
+    /// Hole bottom Z.
+    pub z: f64,
+    /// R plane (start of the drilling feed).
+    pub r: f64,
+}
+
+impl Target {
+    /// The hole where the program drills it now.
+    pub fn of(h: &DrillPoint) -> Target {
+        Target {
+            x: h.x,
+            y: h.y,
+            z: h.z,
+            r: h.r,
+        }
+    }
+
+    /// The hole moved by `d`; the tool-axis component moves R and Z together, so the
+    /// depth below the surface is kept.
+    pub fn moved(h: &DrillPoint, d: [f64; 3]) -> Target {
+        Target {
+            x: h.x + d[0],
+            y: h.y + d[1],
+            z: h.z + d[2],
+            r: h.r + d[2],
+        }
+    }
+}
+
+/// The result of a rewrite.
+#[derive(Debug, Default)]
+pub struct Rewrite {
+    /// The patches, in the order they were made.
+    pub patches: Vec<Patch>,
+    /// What the interpreter and the rewriter found (errors refuse the rewrite).
+    pub diagnostics: Vec<Diagnostic>,
+    /// Number of holes.
+    pub holes: usize,
+}
+
+impl Rewrite {
+    /// Whether the rewrite must be refused.
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics
+            .iter()
+            .any(|d| d.severity == crate::syntax::Severity::Error)
+    }
+}
+
+/// Walks `src` and moves every hole to `target(hole)`. The closure sees each hole once,
+/// in program order (an explicit hole before any plunge that deepens it).
+pub fn rewrite(
+    src: &[u8],
+    dialect: &Dialect,
+    target: impl FnMut(&DrillPoint) -> Target,
+) -> Rewrite {
+    let mut rw = Rewriter {
+        d: dialect,
+        target,
+        patches: Vec::new(),
+        diags: Vec::new(),
+        cpos: [None; 3],
+        c_cycle_z: None,
+        c_cycle_r: None,
+        c_initial: None,
+        plane: None,
+        last_explicit: None,
+        call_dz: 0.0,
+        units: dialect.initial_units,
+        newline: first_newline(src),
+    };
+    let out = interp::run(src, dialect, &mut rw);
+    let mut diagnostics = out.diagnostics;
+    diagnostics.append(&mut rw.diags);
+    diagnostics.sort_by_key(|d| d.range.start);
+    Rewrite {
+        patches: rw.patches,
+        diagnostics,
+        holes: out.holes,
+    }
+}
+
+/// The line end the file uses first (`\n` when it has none).
+pub fn first_newline(src: &[u8]) -> String {
+    match src.iter().position(|&b| b == b'\n' || b == b'\r') {
+        Some(i) if src[i] == b'\r' && src.get(i + 1) == Some(&b'\n') => "\r\n".into(),
+        Some(i) if src[i] == b'\r' => "\r".into(),
+        _ => "\n".into(),
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Slot {
+    range: Range<usize>,
+    style: Style,
+    value: f64,
+}
+
+/// What the rewriter needs to know of a block's text.
+struct Ctx {
+    slots: [Option<Slot>; 4], // X Y Z R
+    repeat: Option<Slot>,
+    insert_at: usize,
+    block_end: usize,
+    newline: Option<String>,
+    spaced: bool,
+    lower: bool,
+}
+
+impl Ctx {
+    fn new(v: &BlockView<'_>, d: &Dialect) -> Ctx {
+        let mut slots: [Option<Slot>; 4] = [None, None, None, None];
+        let mut repeat = None;
+        for w in v.words {
+            let Some(n) = &w.num else { continue };
+            let slot = || Slot {
+                range: n.range.clone(),
+                style: Style::of(n, v.src),
+                value: n.value,
+            };
+            match w.letter {
+                b'X' => slots[0] = Some(slot()),
+                b'Y' => slots[1] = Some(slot()),
+                b'Z' => slots[2] = Some(slot()),
+                b'R' => slots[3] = Some(slot()),
+                l if Some(l) == d.repeat_word => repeat = Some(slot()),
+                _ => {}
+            }
+        }
+        let content = v
+            .tokens
+            .iter()
+            .filter(|t| matches!(t.kind, TokenKind::Word | TokenKind::Ident | TokenKind::Args))
+            .collect::<Vec<_>>();
+        let insert_at = content.last().map_or(v.start, |t| t.end as usize);
+        let spaced = v
+            .tokens
+            .windows(2)
+            .any(|w| w[0].kind == TokenKind::Space && w[1].kind == TokenKind::Word)
+            || !v.tokens.iter().any(|t| t.kind == TokenKind::Word);
+        let lower = v
+            .words
+            .first()
+            .map(|w| v.src[v.tokens[w.tok].start as usize].is_ascii_lowercase())
+            .unwrap_or(false);
+        let nl = v.tokens.last().filter(|t| t.kind == TokenKind::Newline);
+        Ctx {
+            slots,
+            repeat,
+            insert_at,
+            block_end: v.tokens.last().map_or(v.start, |t| t.end as usize),
+            newline: nl.map(|t| String::from_utf8_lossy(t.bytes(v.src)).into_owned()),
+            spaced,
+            lower,
+        }
+    }
+}
+
+struct PlaneMove {
+    range: Range<usize>,
+    insert_at: usize,
+    slots: [Option<Slot>; 3],
+    incremental: bool,
+    before: Position,
+    orig_after: Position,
+    spaced: bool,
+    lower: bool,
+}
+
+struct Rewriter<'d, F> {
+    d: &'d Dialect,
+    target: F,
+    patches: Vec<Patch>,
+    diags: Vec<Diagnostic>,
+    /// The corrected program's position.
+    cpos: Position,
+    /// The corrected program's modal cycle Z and R, as written (raw).
+    c_cycle_z: Option<f64>,
+    c_cycle_r: Option<f64>,
+    c_initial: Option<f64>,
+    plane: Option<PlaneMove>,
+    last_explicit: Option<(usize, f64)>,
+    /// The tool-axis shift the corrected program's modal drilling call carries.
+    call_dz: f64,
+    units: crate::units::Units,
+    newline: String,
+}
+
+const LETTERS: [u8; 4] = [b'X', b'Y', b'Z', b'R'];
+
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+    fn tol(&self) -> f64 {
+        0.5 * 10f64.powi(-(self.d.min_decimals(self.units) as i32))
+    }
+
+    fn dec(&self) -> usize {
+        self.d.min_decimals(self.units)
+    }
+
+    /// Writes `value` into `slot` (or inserts it into `ins` when the block lacks the word
+    /// and `implied`, what the corrected program would use without it, is wrong). Returns
+    /// the value the corrected program will use.
+    #[allow(clippy::too_many_arguments)]
+    fn put(
+        &mut self,
+        letter: u8,
+        slot: Option<&Slot>,
+        value: f64,
+        implied: Option<f64>,
+        force: bool,
+        ins: &mut String,
+        ctx_spaced: bool,
+        lower: bool,
+        sibling: Style,
+    ) -> f64 {
+        let tol = self.tol();
+        match slot {
+            Some(s) => {
+                if (value - s.value).abs() < tol {
+                    return s.value;
+                }
+                let text = format_number(value, s.style, self.dec());
+                self.patches.push(Patch {
+                    range: s.range.clone(),
+                    text: text.clone(),
+                });
+                value_of(&text)
+            }
+            None => {
+                if !force {
+                    if let Some(v) = implied {
+                        if (v - value).abs() < tol {
+                            return v;
+                        }
+                    }
+                }
+                let style = Style {
+                    plus: false,
+                    bare_point: false,
+                    pad: 0,
+                    ..sibling
+                };
+                let text = format_number(value, style, self.dec());
+                if ctx_spaced {
+                    ins.push(' ');
+                }
+                ins.push(if lower {
+                    letter.to_ascii_lowercase() as char
+                } else {
+                    letter as char
+                });
+                ins.push_str(&text);
+                value_of(&text)
+            }
+        }
+    }
+
+    fn sibling(slots: &[Option<Slot>]) -> Style {
+        slots
+            .iter()
+            .flatten()
+            .next()
+            .map(|s| s.style)
+            .unwrap_or_default()
+    }
+
+    fn flush(&mut self, at: usize, ins: String) {
+        if !ins.is_empty() {
+            self.patches.push(Patch {
+                range: at..at,
+                text: ins,
+            });
+        }
+    }
+
+    fn plain_move(&mut self, v: &BlockView<'_>, ctx: &Ctx, motion: Motion) {
+        let tol = self.tol();
+        let before_c = self.cpos;
+        let plane_move = ctx.slots[0].is_some() || ctx.slots[1].is_some();
+        if motion == Motion::Arc {
+            for a in 0..2 {
+                if let (Some(c), Some(o)) = (before_c[a], v.before[a]) {
+                    if (c - o).abs() >= tol {
+                        self.diags.push(
+                            Diagnostic::error(v.start..ctx.block_end, "an arc starts where a corrected hole left the tool, so its shape would change".to_string())
+                                .with_help("position with G0 X.. Y.. before the arc, after the drilling"),
+                        );
+                        return;
+                    }
+                }
+            }
+        }
+        let mut ins = String::new();
+        let sib = Self::sibling(&ctx.slots);
+        for a in 0..3 {
+            let slot = ctx.slots[a].clone();
+            match (&slot, v.after[a]) {
+                (Some(s), Some(orig)) => {
+                    if v.incremental {
+                        match before_c[a] {
+                            Some(c) => {
+                                let w = self.put(
+                                    LETTERS[a],
+                                    Some(s),
+                                    orig - c,
+                                    None,
+                                    false,
+                                    &mut ins,
+                                    ctx.spaced,
+                                    ctx.lower,
+                                    sib,
+                                );
+                                self.cpos[a] = Some(c + w);
+                            }
+                            None => self.cpos[a] = None,
+                        }
+                    } else {
+                        self.cpos[a] = Some(s.value);
+                    }
+                }
+                (Some(_), None) | (None, None) => self.cpos[a] = None,
+                (None, Some(orig)) => {
+                    if a < 2 && plane_move && motion != Motion::Arc {
+                        if let Some(c) = before_c[a] {
+                            if (c - orig).abs() >= tol {
+                                let value = if v.incremental { orig - c } else { orig };
+                                let w = self.put(
+                                    LETTERS[a], None, value, None, true, &mut ins, ctx.spaced,
+                                    ctx.lower, sib,
+                                );
+                                self.cpos[a] = Some(if v.incremental { c + w } else { w });
+                            }
+                        } else {
+                            self.cpos[a] = Some(orig);
+                        }
+                    }
+                }
+            }
+        }
+        self.flush(ctx.insert_at, ins);
+        if plane_move && motion != Motion::Arc {
+            self.plane = Some(PlaneMove {
+                range: v.start..ctx.block_end,
+                insert_at: ctx.insert_at,
+                slots: [
+                    ctx.slots[0].clone(),
+                    ctx.slots[1].clone(),
+                    ctx.slots[2].clone(),
+                ],
+                incremental: v.incremental,
+                before: before_c,
+                orig_after: v.after,
+                spaced: ctx.spaced,
+                lower: ctx.lower,
+            });
+        } else if motion == Motion::Arc {
+            self.plane = None;
+        }
+    }
+
+    /// Moves the XY of the last positioning block to `xy` (explicit drilling and in-place
+    /// drilling calls). Returns false when there is no such block.
+    fn reposition(&mut self, xy: [f64; 2], v: &BlockView<'_>) -> bool {
+        let tol = self.tol();
+        let (Some(cx), Some(cy)) = (self.cpos[0], self.cpos[1]) else {
+            return false;
+        };
+        if (cx - xy[0]).abs() < tol && (cy - xy[1]).abs() < tol {
+            return true;
+        }
+        let Some(pm) = self.plane.take() else {
+            self.diags.push(
+                Diagnostic::error(v.start..v.tokens.last().map_or(v.start, |t| t.end as usize), "this hole's position was not reached by a positioning move that holecomp can correct".to_string())
+                    .with_help("position with G0 X.. Y.. in the block before the plunge"),
+            );
+            return false;
+        };
+        self.patches
+            .retain(|p| !(p.range.start >= pm.range.start && p.range.end <= pm.range.end));
+        let mut ins = String::new();
+        let sib = Self::sibling(&pm.slots);
+        for a in 0..3 {
+            let slot = pm.slots[a].as_ref();
+            let desired = if a < 2 { Some(xy[a]) } else { pm.orig_after[2] };
+            let Some(desired) = desired else { continue };
+            if a == 2 && slot.is_none() {
+                continue;
+            }
+            let base = pm.before[a];
+            let w = if pm.incremental {
+                let Some(b) = base else { continue };
+                b + self.put(
+                    LETTERS[a],
+                    slot,
+                    desired - b,
+                    Some(0.0),
+                    false,
+                    &mut ins,
+                    pm.spaced,
+                    pm.lower,
+                    sib,
+                )
+            } else {
+                self.put(
+                    LETTERS[a], slot, desired, base, false, &mut ins, pm.spaced, pm.lower, sib,
+                )
+            };
+            if a < 2 {
+                self.cpos[a] = Some(w);
+            }
+        }
+        self.flush(pm.insert_at, ins);
+        self.plane = Some(pm);
+        true
+    }
+
+    fn explicit(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
+        let sib = Self::sibling(&ctx.slots);
+        let mut ins = String::new();
+        if let Some((idx, z)) = v.extends {
+            let dz = match self.last_explicit {
+                Some((i, dz)) if i == idx => dz,
+                _ => 0.0,
+            };
+            let desired = z + dz;
+            let slot = ctx.slots[2].clone();
+            let before = self.cpos[2];
+            let w = if v.incremental {
+                before.map(|b| {
+                    b + self.put(
+                        b'Z',
+                        slot.as_ref(),
+                        desired - b,
+                        None,
+                        false,
+                        &mut ins,
+                        ctx.spaced,
+                        ctx.lower,
+                        sib,
+                    )
+                })
+            } else {
+                Some(self.put(
+                    b'Z',
+                    slot.as_ref(),
+                    desired,
+                    None,
+                    false,
+                    &mut ins,
+                    ctx.spaced,
+                    ctx.lower,
+                    sib,
+                ))
+            };
+            self.cpos[2] = w;
+            return;
+        }
+        let Some(h) = v.holes.first() else { return };
+        let t = (self.target)(h);
+        if !self.reposition([t.x, t.y], v) {
+            return;
+        }
+        let slot = ctx.slots[2].clone();
+        let before = self.cpos[2];
+        let w = if v.incremental {
+            before.map(|b| {
+                b + self.put(
+                    b'Z',
+                    slot.as_ref(),
+                    t.z - b,
+                    None,
+                    false,
+                    &mut ins,
+                    ctx.spaced,
+                    ctx.lower,
+                    sib,
+                )
+            })
+        } else {
+            Some(self.put(
+                b'Z',
+                slot.as_ref(),
+                t.z,
+                None,
+                false,
+                &mut ins,
+                ctx.spaced,
+                ctx.lower,
+                sib,
+            ))
+        };
+        self.cpos[2] = w;
+        self.last_explicit = Some((h.index, t.z - h.z));
+    }
+
+    /// Writes one canned-cycle hole into a block (`slots` from its text; empty for an
+    /// inserted continuation block) and advances the corrected modal state.
+    #[allow(clippy::too_many_arguments)]
+    fn cycle_hole(
+        &mut self,
+        v: &BlockView<'_>,
+        slots: &[Option<Slot>; 4],
+        t: Target,
+        force_xy: bool,
+        retract_r: bool,
+        ins: &mut String,
+        spaced: bool,
+        lower: bool,
+    ) -> Option<()> {
+        let inc = v.incremental;
+        let sib = Self::sibling(slots);
+        let base = match self.d.incremental_r {
+            IncrementalR::BlockStart => self.cpos[2],
+            IncrementalR::InitialLevel => self.c_initial,
+        };
+        let old_z = self.cpos[2];
+        // R first: in G91 Z is measured from it.
+        let r_c = if inc {
+            let b = base?;
+            b + self.put(
+                b'R',
+                slots[3].as_ref(),
+                t.r - b,
+                self.c_cycle_r,
+                false,
+                ins,
+                spaced,
+                lower,
+                sib,
+            )
+        } else {
+            self.put(
+                b'R',
+                slots[3].as_ref(),
+                t.r,
+                self.c_cycle_r,
+                false,
+                ins,
+                spaced,
+                lower,
+                sib,
+            )
+        };
+        self.c_cycle_r = Some(if inc { r_c - base? } else { r_c });
+        let z_c = if inc {
+            r_c + self.put(
+                b'Z',
+                slots[2].as_ref(),
+                t.z - r_c,
+                self.c_cycle_z,
+                false,
+                ins,
+                spaced,
+                lower,
+                sib,
+            )
+        } else {
+            self.put(
+                b'Z',
+                slots[2].as_ref(),
+                t.z,
+                self.c_cycle_z,
+                false,
+                ins,
+                spaced,
+                lower,
+                sib,
+            )
+        };
+        self.c_cycle_z = Some(if inc { z_c - r_c } else { z_c });
+        for a in 0..2 {
+            let desired = [t.x, t.y][a];
+            let c = self.cpos[a]?;
+            let w = if inc {
+                c + self.put(
+                    LETTERS[a],
+                    slots[a].as_ref(),
+                    desired - c,
+                    Some(0.0),
+                    force_xy,
+                    ins,
+                    spaced,
+                    lower,
+                    sib,
+                )
+            } else {
+                self.put(
+                    LETTERS[a],
+                    slots[a].as_ref(),
+                    desired,
+                    Some(c),
+                    force_xy,
+                    ins,
+                    spaced,
+                    lower,
+                    sib,
+                )
+            };
+            self.cpos[a] = Some(w);
+        }
+        let old = old_z.map(|z| z.max(r_c));
+        self.cpos[2] = if retract_r {
+            Some(r_c)
+        } else {
+            match self.d.incremental_r {
+                IncrementalR::BlockStart => old,
+                IncrementalR::InitialLevel => self.c_initial.map(|z| z.max(r_c)).or(old),
+            }
+        };
+        Some(())
+    }
+
+    fn cycle_block(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
+        let Some(exec) = &v.cycle else { return };
+        self.plane = None;
+        if exec.series_start {
+            self.c_initial = self.cpos[2];
+        }
+        let tol = self.tol();
+        let retract_r = v.after[2].is_some_and(|z| (z - exec.r).abs() < 1e-9);
+        if v.holes.is_empty() {
+            // K0: the block stores cycle data only.
+            if let Some(s) = &ctx.slots[2] {
+                self.c_cycle_z = Some(s.value);
+            }
+            if let Some(s) = &ctx.slots[3] {
+                self.c_cycle_r = Some(s.value);
+            }
+            return;
+        }
+        let targets: Vec<Target> = v.holes.iter().map(|h| (self.target)(h)).collect();
+        let mut ins = String::new();
+        let start_pos = self.cpos;
+        if self
+            .cycle_hole(
+                v, &ctx.slots, targets[0], false, retract_r, &mut ins, ctx.spaced, ctx.lower,
+            )
+            .is_none()
+        {
+            self.cpos = v.after;
+            return;
+        }
+        if targets.len() > 1 {
+            // Would the unchanged repeat count still land every hole?
+            let first = [self.cpos[0].unwrap_or(0.0), self.cpos[1].unwrap_or(0.0)];
+            let step = if v.incremental {
+                [
+                    first[0] - start_pos[0].unwrap_or(0.0),
+                    first[1] - start_pos[1].unwrap_or(0.0),
+                ]
+            } else {
+                [0.0, 0.0]
+            };
+            let r0 = targets[0].r;
+            let z0 = targets[0].z;
+            let fits = targets.iter().enumerate().all(|(k, t)| {
+                (first[0] + k as f64 * step[0] - t.x).abs() < tol
+                    && (first[1] + k as f64 * step[1] - t.y).abs() < tol
+                    && (t.z - z0).abs() < tol
+                    && (t.r - r0).abs() < tol
+            });
+            if fits {
+                // Later repeats retract like the first.
+                self.flush(ctx.insert_at, ins);
+                self.advance_repeats(v, exec.repeat, step, retract_r);
+                return;
+            }
+            let Some(rep) = ctx.repeat.clone() else {
+                self.flush(ctx.insert_at, ins);
+                return;
+            };
+            self.patches.push(Patch {
+                range: rep.range.clone(),
+                text: "1".into(),
+            });
+            self.flush(ctx.insert_at, ins);
+            let nl = ctx.newline.clone().unwrap_or_else(|| self.newline.clone());
+            let mut lines = String::new();
+            if ctx.newline.is_none() {
+                lines.push_str(&nl);
+            }
+            let empty: [Option<Slot>; 4] = [None, None, None, None];
+            for t in &targets[1..] {
+                let mut line = String::new();
+                if self
+                    .cycle_hole(v, &empty, *t, true, retract_r, &mut line, true, ctx.lower)
+                    .is_none()
+                {
+                    break;
+                }
+                lines.push_str(line.trim_start());
+                lines.push_str(&nl);
+            }
+            let at = ctx.block_end;
+            if ctx.newline.is_none() {
+                lines.truncate(lines.len() - nl.len());
+            }
+            self.patches.push(Patch {
+                range: at..at,
+                text: lines,
+            });
+            return;
+        }
+        self.flush(ctx.insert_at, ins);
+    }
+
+    fn advance_repeats(&mut self, v: &BlockView<'_>, repeat: u32, step: [f64; 2], retract_r: bool) {
+        let _ = v;
+        if repeat <= 1 {
+            return;
+        }
+        for a in 0..2 {
+            if let Some(c) = self.cpos[a] {
+                self.cpos[a] = Some(c + step[a] * (repeat - 1) as f64);
+            }
+        }
+        if retract_r {
+            self.cpos[2] = self
+                .c_cycle_r
+                .map(|r| {
+                    if v.incremental {
+                        r + self.c_initial.unwrap_or(0.0)
+                    } else {
+                        r
+                    }
+                })
+                .or(self.cpos[2]);
+        }
+    }
+
+    /// Sinumerik drilling calls: the position block places X/Y; a tool-axis shift goes
+    /// into the cycle's RFP and DP.
+    fn call_block(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
+        let Some(call) = &v.call else { return };
+        let Some(h) = v.holes.first() else { return };
+        let t = (self.target)(h);
+        let mut ins = String::new();
+        let sib = Self::sibling(&ctx.slots);
+        if ctx.slots[0].is_some() || ctx.slots[1].is_some() {
+            let before = self.cpos;
+            for a in 0..2 {
+                let slot = ctx.slots[a].clone();
+                let desired = [t.x, t.y][a];
+                if v.incremental {
+                    if let Some(b) = before[a] {
+                        let w = self.put(
+                            LETTERS[a],
+                            slot.as_ref(),
+                            desired - b,
+                            Some(0.0),
+                            false,
+                            &mut ins,
+                            ctx.spaced,
+                            ctx.lower,
+                            sib,
+                        );
+                        self.cpos[a] = Some(b + w);
+                    }
+                } else {
+                    let w = self.put(
+                        LETTERS[a],
+                        slot.as_ref(),
+                        desired,
+                        before[a],
+                        false,
+                        &mut ins,
+                        ctx.spaced,
+                        ctx.lower,
+                        sib,
+                    );
+                    self.cpos[a] = Some(w);
+                }
+            }
+            if let Some(s) = &ctx.slots[2] {
+                self.cpos[2] = if v.incremental {
+                    before[2].map(|b| b + s.value)
+                } else {
+                    Some(s.value)
+                };
+            }
+            self.flush(ctx.insert_at, ins);
+        } else if !self.reposition([t.x, t.y], v) {
+            return;
+        }
+        let dz = t.z - h.z;
+        if call.here {
+            if dz.abs() >= self.tol() {
+                self.shift_args(v.src, call, dz, None);
+            }
+        } else if (dz - self.call_dz).abs() >= self.tol() {
+            let nl = ctx.newline.clone().unwrap_or_else(|| self.newline.clone());
+            self.shift_args(v.src, call, dz, Some((v.start, nl)));
+            self.call_dz = dz;
+        }
+    }
+
+    /// Shifts RFP and DP of a call's argument list by `dz`: in place, or as a new
+    /// `MCALL` line inserted at `insert`.
+    fn shift_args(
+        &mut self,
+        src: &[u8],
+        call: &interp::CallView,
+        dz: f64,
+        insert: Option<(usize, String)>,
+    ) {
+        let c = &self.d.calls[call.call];
+        let inner = (call.args.start + 1)..(call.args.end - 1);
+        let mut fields = Vec::new();
+        let mut s = inner.start;
+        for i in inner.start..=inner.end {
+            if i == inner.end || src[i] == b',' {
+                fields.push(s..i);
+                s = i + 1;
+            }
+        }
+        let mut edits: Vec<(Range<usize>, String)> = Vec::new();
+        for name in ["RFP", "DP"] {
+            let Some(k) = c.index_of(name) else { continue };
+            let Some(f) = fields.get(k) else { continue };
+            let text = &src[f.clone()];
+            let a = f.start + text.iter().take_while(|b| **b == b' ').count();
+            let b = f.end - text.iter().rev().take_while(|b| **b == b' ').count();
+            if a >= b {
+                continue;
+            }
+            let Some(n) = crate::syntax::number_at(src, a, b, false) else {
+                continue;
+            };
+            edits.push((
+                n.range.clone(),
+                format_number(n.value + dz, Style::of(&n, src), self.dec()),
+            ));
+        }
+        match insert {
+            None => {
+                for (r, t) in edits {
+                    self.patches.push(Patch { range: r, text: t });
+                }
+            }
+            Some((at, nl)) => {
+                let mut args = String::from_utf8_lossy(&src[call.args.clone()]).into_owned();
+                for (r, t) in edits.iter().rev() {
+                    let a = r.start - call.args.start;
+                    let b = r.end - call.args.start;
+                    args.replace_range(a..b, t);
+                }
+                let text = format!("MCALL {}{}{}", c.name, args, nl);
+                self.patches.push(Patch {
+                    range: at..at,
+                    text,
+                });
+            }
+        }
+    }
+}
+
+impl<F: FnMut(&DrillPoint) -> Target> Observer for Rewriter<'_, F> {
+    fn block(&mut self, v: &BlockView<'_>) {
+        if v.units != self.units {
+            let f = self.units.factor_to(v.units);
+            for p in self.cpos.iter_mut().flatten() {
+                *p *= f;
+            }
+            if let Some(z) = self.c_initial.as_mut() {
+                *z *= f;
+            }
+            if !v.incremental {
+                for m in [&mut self.c_cycle_z, &mut self.c_cycle_r]
+                    .into_iter()
+                    .flatten()
+                {
+                    *m *= f;
+                }
+            }
+            self.units = v.units;
+        }
+        let ctx = Ctx::new(v, self.d);
+        if let Some(call) = &v.call {
+            if call.here && v.holes.is_empty() {
+                // An MCALL line of the original: the corrected program's call is it again.
+                self.call_dz = 0.0;
+            }
+        }
+        let explicit = v.extends.is_some()
+            || v.holes
+                .first()
+                .is_some_and(|h| h.cycle == CycleId::Explicit);
+        let call_hole = v
+            .holes
+            .first()
+            .is_some_and(|h| matches!(h.cycle, CycleId::Call(_)));
+        match v.motion {
+            Some(Motion::Cycle(_)) => self.cycle_block(v, &ctx),
+            _ if call_hole => self.call_block(v, &ctx),
+            Some(m) if explicit => {
+                let _ = m;
+                self.explicit(v, &ctx)
+            }
+            Some(m) => self.plain_move(v, &ctx, m),
+            None => {}
+        }
+    }
+}
+
+/// The number of a word as written, if it is a literal.
+pub fn literal(n: &Option<Number>) -> Option<f64> {
+    n.as_ref().map(|n| n.value)
+}

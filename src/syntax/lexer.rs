@@ -1,0 +1,557 @@
+//! The line lexer. One call lexes one block (up to and including its line end), so the
+//! interpreter can stream a million-line program through a reusable token buffer.
+
+use super::{Diagnostic, Token, TokenKind};
+use nom::bytes::complete::{take_while, take_while1};
+use nom::IResult;
+use std::ops::Range;
+
+/// The lexical choices that differ between controllers (set by the dialect).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LexOptions {
+    /// `(` opens a comment that `)` closes (Fanuc, LinuxCNC). Where false, `(` after an
+    /// identifier opens an argument list (Sinumerik).
+    pub paren_comments: bool,
+    /// `;` opens a comment to the end of the line.
+    pub semicolon_comments: bool,
+    /// Spaces and tabs may stand inside a word (`X +0. 12`), as LinuxCNC allows.
+    pub spaces_in_words: bool,
+    /// `X=10.5` assigns a value to an address (Sinumerik).
+    pub assign_words: bool,
+    /// `o100` and `o<name>` are o-words (LinuxCNC) rather than program numbers.
+    pub o_words: bool,
+}
+
+impl Default for LexOptions {
+    fn default() -> Self {
+        LexOptions {
+            paren_comments: true,
+            semicolon_comments: true,
+            spaces_in_words: true,
+            assign_words: false,
+            o_words: false,
+        }
+    }
+}
+
+/// A decimal number as it was written, and its value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Number {
+    /// The value.
+    pub value: f64,
+    /// The byte range of the number's text (sign to last digit).
+    pub range: Range<usize>,
+    /// `b'+'`, `b'-'` or none.
+    pub sign: Option<u8>,
+    /// Digits before the decimal point (0 for `.5`).
+    pub int_digits: usize,
+    /// A decimal point was written.
+    pub has_point: bool,
+    /// Digits after the decimal point.
+    pub frac_digits: usize,
+    /// Spaces stood inside the number (LinuxCNC).
+    pub has_spaces: bool,
+}
+
+fn is_space(b: u8) -> bool {
+    b == b' ' || b == b'\t'
+}
+
+fn spaces(i: &[u8]) -> IResult<&[u8], &[u8]> {
+    take_while(is_space)(i)
+}
+
+fn digits(i: &[u8]) -> IResult<&[u8], &[u8]> {
+    take_while1(|b: u8| b.is_ascii_digit())(i)
+}
+
+/// Parses a number starting at `start` (a sign, digits, a point), allowing spaces inside
+/// when `spaces_inside` is set. `end` bounds the search (the line end). Returns `None`
+/// when there is no digit.
+pub fn number_at(src: &[u8], start: usize, end: usize, spaces_inside: bool) -> Option<Number> {
+    let mut i = start;
+    let skip = |i: &mut usize| {
+        if spaces_inside {
+            if let Ok((rest, _)) = spaces(&src[*i..end]) {
+                *i = end - rest.len();
+            }
+        }
+    };
+    let mut buf = [0u8; 64];
+    let mut n = 0;
+    let mut sign = None;
+    if i < end && (src[i] == b'+' || src[i] == b'-') {
+        sign = Some(src[i]);
+        if src[i] == b'-' {
+            buf[0] = b'-';
+            n = 1;
+        }
+        i += 1;
+        skip(&mut i);
+    }
+    let mut int_digits = 0;
+    let mut frac_digits = 0;
+    let mut has_point = false;
+    let mut last = i;
+    let mut has_spaces = false;
+    loop {
+        let before = i;
+        match digits(&src[i..end]) {
+            Ok((rest, d)) => {
+                let k = d.len();
+                if n + k >= buf.len() {
+                    return None;
+                }
+                buf[n..n + k].copy_from_slice(d);
+                n += k;
+                if has_point {
+                    frac_digits += k;
+                } else {
+                    int_digits += k;
+                }
+                i = end - rest.len();
+                last = i;
+            }
+            Err(_) => {
+                if !has_point && i < end && src[i] == b'.' {
+                    has_point = true;
+                    if n + 1 >= buf.len() {
+                        return None;
+                    }
+                    buf[n] = b'.';
+                    n += 1;
+                    i += 1;
+                    last = i;
+                } else {
+                    break;
+                }
+            }
+        }
+        let at = i;
+        skip(&mut i);
+        if i != at {
+            // Spaces count as inside the number only when more of it follows.
+            let more = i < end && (src[i].is_ascii_digit() || (src[i] == b'.' && !has_point));
+            if !more {
+                break;
+            }
+            has_spaces = true;
+        }
+        if i == before {
+            break;
+        }
+    }
+    if int_digits + frac_digits == 0 {
+        return None;
+    }
+    // The buffer holds only ASCII digits, a sign and a point.
+    let text = std::str::from_utf8(&buf[..n]).ok()?;
+    // Rust's float syntax accepts `.5`, `5.` and `-.5` as written.
+    let value: f64 = text.parse().ok()?;
+    Some(Number {
+        value,
+        range: start..last,
+        sign,
+        int_digits,
+        has_point,
+        frac_digits,
+        has_spaces,
+    })
+}
+
+fn line_end(src: &[u8], pos: usize) -> usize {
+    memchr_newline(&src[pos..]).map_or(src.len(), |k| pos + k)
+}
+
+fn memchr_newline(s: &[u8]) -> Option<usize> {
+    s.iter().position(|&b| b == b'\n' || b == b'\r')
+}
+
+struct Lexer<'a, 'b> {
+    src: &'a [u8],
+    end: usize,
+    opts: &'a LexOptions,
+    tokens: &'b mut Vec<Token>,
+    diags: &'b mut Vec<Diagnostic>,
+}
+
+impl Lexer<'_, '_> {
+    fn push(&mut self, kind: TokenKind, start: usize, end: usize) {
+        if kind == TokenKind::Error {
+            if let Some(last) = self.tokens.last_mut() {
+                if last.kind == TokenKind::Error && last.end as usize == start {
+                    last.end = end as u32;
+                    if let Some(d) = self.diags.last_mut() {
+                        if d.range.end == start {
+                            d.range.end = end;
+                        }
+                    }
+                    return;
+                }
+            }
+        }
+        self.tokens.push(Token {
+            kind,
+            start: start as u32,
+            end: end as u32,
+        });
+    }
+
+    fn error(&mut self, start: usize, end: usize, message: String, help: &str) {
+        let merged = matches!(self.tokens.last(), Some(t) if t.kind == TokenKind::Error && t.end as usize == start);
+        if !merged {
+            self.diags
+                .push(Diagnostic::error(start..end, message).with_help(help));
+        }
+        self.push(TokenKind::Error, start, end);
+    }
+
+    /// The end of a bracketed run opened at `start` (`[`/`]` or `(`/`)`), nesting allowed.
+    fn balanced(&self, start: usize, open: u8, close: u8) -> Option<usize> {
+        let mut depth = 0usize;
+        for i in start..self.end {
+            let b = self.src[i];
+            if b == open {
+                depth += 1;
+            } else if b == close {
+                depth -= 1;
+                if depth == 0 {
+                    return Some(i + 1);
+                }
+            }
+        }
+        None
+    }
+
+    /// After an address letter (or `=`): the value, returning the end of the word.
+    fn word_value(&mut self, letter_at: usize, mut i: usize) -> Option<usize> {
+        let src = self.src;
+        if self.opts.spaces_in_words {
+            while i < self.end && is_space(src[i]) {
+                i += 1;
+            }
+        }
+        if i >= self.end {
+            return None;
+        }
+        match src[i] {
+            b'#' => Some(self.param_end(i)),
+            b'[' => self.balanced(i, b'[', b']'),
+            b'0'..=b'9' | b'.' | b'+' | b'-' => {
+                let n = number_at(src, i, self.end, self.opts.spaces_in_words)?;
+                let e = n.range.end;
+                Some(e)
+            }
+            b'=' if self.opts.assign_words && i == letter_at + 1 => {
+                // `X=10.5`, `X=IC(5)`, `X=R1`: the value runs to the next space or comment.
+                let mut j = i + 1;
+                let mut depth = 0i32;
+                while j < self.end {
+                    let b = src[j];
+                    if depth == 0 && (is_space(b) || b == b';') {
+                        break;
+                    }
+                    if b == b'(' {
+                        depth += 1;
+                    } else if b == b')' {
+                        depth -= 1;
+                    }
+                    j += 1;
+                }
+                if j == i + 1 {
+                    None
+                } else {
+                    Some(j)
+                }
+            }
+            _ => None,
+        }
+    }
+
+    /// End of a `#` parameter reference starting at `i` (`#12`, `#<name>`, `#[..]`, `##1`).
+    fn param_end(&self, i: usize) -> usize {
+        let src = self.src;
+        let mut j = i + 1;
+        while j < self.end && src[j] == b'#' {
+            j += 1;
+        }
+        if j < self.end && src[j] == b'<' {
+            return src[j..self.end]
+                .iter()
+                .position(|&b| b == b'>')
+                .map_or(self.end, |k| j + k + 1);
+        }
+        if j < self.end && src[j] == b'[' {
+            return self.balanced(j, b'[', b']').unwrap_or(self.end);
+        }
+        while j < self.end && src[j].is_ascii_digit() {
+            j += 1;
+        }
+        j
+    }
+
+    fn run(&mut self, mut i: usize) {
+        let src = self.src;
+        let mut at_block_start = true;
+        while i < self.end {
+            let b = src[i];
+            let start = i;
+            match b {
+                b' ' | b'\t' => {
+                    while i < self.end && is_space(src[i]) {
+                        i += 1;
+                    }
+                    self.push(TokenKind::Space, start, i);
+                    continue;
+                }
+                b'(' if self.opts.paren_comments => {
+                    match src[i..self.end].iter().position(|&c| c == b')') {
+                        Some(k) => {
+                            i += k + 1;
+                            self.push(TokenKind::Comment, start, i);
+                        }
+                        None => {
+                            i = self.end;
+                            self.error(
+                                start,
+                                i,
+                                "unterminated comment: `(` has no closing `)` on this line".into(),
+                                "close the comment with `)` before the end of the line",
+                            );
+                        }
+                    }
+                }
+                b';' if self.opts.semicolon_comments => {
+                    i = self.end;
+                    self.push(TokenKind::Comment, start, i);
+                }
+                b'%' => {
+                    i = self.end;
+                    self.push(TokenKind::Percent, start, i);
+                }
+                b'/' if at_block_start => {
+                    i += 1;
+                    if i < self.end && (b'1'..=b'9').contains(&src[i]) {
+                        i += 1;
+                    }
+                    self.push(TokenKind::BlockDelete, start, i);
+                }
+                b'#' => {
+                    i = self.param_end(i);
+                    self.push(TokenKind::Param, start, i);
+                }
+                b'[' => match self.balanced(i, b'[', b']') {
+                    Some(e) => {
+                        i = e;
+                        self.push(TokenKind::Expr, start, i);
+                    }
+                    None => {
+                        i = self.end;
+                        self.error(
+                            start,
+                            i,
+                            "unterminated expression: `[` has no closing `]` on this line".into(),
+                            "close the expression with `]`",
+                        );
+                    }
+                },
+                b'=' => {
+                    i += 1;
+                    self.push(TokenKind::Assign, start, i);
+                }
+                b':' if i + 1 < self.end && src[i + 1].is_ascii_digit() => {
+                    i += 1;
+                    while i < self.end && src[i].is_ascii_digit() {
+                        i += 1;
+                    }
+                    self.push(TokenKind::ProgramNumber, start, i);
+                }
+                b'0'..=b'9' | b'.' | b'+' | b'-' => {
+                    match number_at(src, i, self.end, self.opts.spaces_in_words) {
+                        Some(n) => {
+                            i = n.range.end;
+                            if i < self.end && (src[i] == b'.' || src[i].is_ascii_digit()) {
+                                let e = self.malformed_end(i);
+                                self.error(
+                                    start,
+                                    e,
+                                    "malformed number".into(),
+                                    "write one decimal number, e.g. `12.5`",
+                                );
+                                i = e;
+                            } else {
+                                self.push(TokenKind::Number, start, i);
+                            }
+                        }
+                        None => {
+                            i += 1;
+                            self.error(
+                                start,
+                                i,
+                                format!("unexpected `{}`", show_byte(b)),
+                                "remove it or put it in a comment",
+                            );
+                        }
+                    }
+                }
+                b'@' | b'^' => {
+                    // LinuxCNC polar words: lexed as words so the interpreter can refuse them.
+                    match self.word_value(i, i + 1) {
+                        Some(e) => {
+                            i = e;
+                            self.push(TokenKind::Word, start, i);
+                        }
+                        None => {
+                            i += 1;
+                            self.error(
+                                start,
+                                i,
+                                format!("`{}` has no value", b as char),
+                                "give the word a number",
+                            );
+                        }
+                    }
+                }
+                _ if b.is_ascii_alphabetic() => {
+                    let letters = src[i..self.end]
+                        .iter()
+                        .take_while(|c| c.is_ascii_alphabetic() || **c == b'_')
+                        .count();
+                    if self.opts.o_words
+                        && (b == b'o' || b == b'O')
+                        && i + 1 < self.end
+                        && (src[i + 1] == b'<' || src[i + 1].is_ascii_digit())
+                    {
+                        i += 1;
+                        if src[i] == b'<' {
+                            i = src[i..self.end]
+                                .iter()
+                                .position(|&c| c == b'>')
+                                .map_or(self.end, |k| i + k + 1);
+                        } else {
+                            while i < self.end && src[i].is_ascii_digit() {
+                                i += 1;
+                            }
+                        }
+                        self.push(TokenKind::OWord, start, i);
+                    } else if letters >= 2 {
+                        i += src[i..self.end]
+                            .iter()
+                            .take_while(|c| c.is_ascii_alphanumeric() || **c == b'_')
+                            .count();
+                        self.push(TokenKind::Ident, start, i);
+                        if !self.opts.paren_comments && i < self.end && src[i] == b'(' {
+                            let s = i;
+                            match self.balanced(i, b'(', b')') {
+                                Some(e) => {
+                                    i = e;
+                                    self.push(TokenKind::Args, s, i);
+                                }
+                                None => {
+                                    i = self.end;
+                                    self.error(
+                                        s,
+                                        i,
+                                        "unterminated argument list: `(` has no closing `)`".into(),
+                                        "close the argument list with `)`",
+                                    );
+                                }
+                            }
+                        }
+                    } else {
+                        match self.word_value(i, i + 1) {
+                            Some(e) => {
+                                i = e;
+                                if i < self.end && (src[i] == b'.' || src[i].is_ascii_digit()) {
+                                    let e = self.malformed_end(i);
+                                    self.error(
+                                        start,
+                                        e,
+                                        format!("malformed number in `{}` word", b as char),
+                                        "write one decimal number, e.g. `X12.5`",
+                                    );
+                                    i = e;
+                                } else {
+                                    self.push(TokenKind::Word, start, i);
+                                }
+                            }
+                            None => {
+                                i += 1;
+                                self.error(
+                                    start,
+                                    i,
+                                    format!("address `{}` has no value", b as char),
+                                    "give the address a number, e.g. `X12.5`, or put the text in a comment",
+                                );
+                            }
+                        }
+                    }
+                }
+                _ => {
+                    i += 1;
+                    self.error(
+                        start,
+                        i,
+                        format!("unexpected {}", describe_byte(b)),
+                        "remove it, or put it in a comment",
+                    );
+                }
+            }
+            at_block_start = false;
+        }
+    }
+
+    fn malformed_end(&self, mut i: usize) -> usize {
+        while i < self.end && (self.src[i] == b'.' || self.src[i].is_ascii_digit()) {
+            i += 1;
+        }
+        i
+    }
+}
+
+fn show_byte(b: u8) -> String {
+    if b.is_ascii_graphic() {
+        (b as char).to_string()
+    } else {
+        format!("\\x{b:02x}")
+    }
+}
+
+fn describe_byte(b: u8) -> String {
+    if b.is_ascii_graphic() {
+        format!("`{}`", b as char)
+    } else {
+        format!("byte 0x{b:02x}")
+    }
+}
+
+/// Lexes the block starting at `pos` up to and including its line end, appending tokens
+/// and diagnostics. Returns the offset of the next block.
+pub fn lex_line(
+    src: &[u8],
+    pos: usize,
+    opts: &LexOptions,
+    tokens: &mut Vec<Token>,
+    diags: &mut Vec<Diagnostic>,
+) -> usize {
+    let end = line_end(src, pos);
+    let mut lx = Lexer {
+        src,
+        end,
+        opts,
+        tokens,
+        diags,
+    };
+    lx.run(pos);
+    if end < src.len() {
+        let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
+            2
+        } else {
+            1
+        };
+        lx.push(TokenKind::Newline, end, end + nl);
+        end + nl
+    } else {
+        end
+    }
+}
