@@ -386,11 +386,17 @@ impl Dialect {
         }
         let mut refuse_g = BTreeMap::new();
         for (k, v) in &f.refuse.g {
-            refuse_g.insert(codes("refuse.g", b'G', std::slice::from_ref(k))?[0], v.clone());
+            refuse_g.insert(
+                codes("refuse.g", b'G', std::slice::from_ref(k))?[0],
+                v.clone(),
+            );
         }
         let mut refuse_m = BTreeMap::new();
         for (k, v) in &f.refuse.m {
-            refuse_m.insert(codes("refuse.m", b'M', std::slice::from_ref(k))?[0], v.clone());
+            refuse_m.insert(
+                codes("refuse.m", b'M', std::slice::from_ref(k))?[0],
+                v.clone(),
+            );
         }
         let calls = f
             .cycles
