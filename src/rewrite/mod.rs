@@ -15,6 +15,8 @@
 //! - explicit drilling (G0 X Y, then G1 Z down) moves the positioning block and the plunge.
 
 pub mod format;
+#[cfg(test)]
+mod tests;
 
 use crate::dialect::{Dialect, IncrementalR};
 use crate::interp::{self, BlockView, CycleId, DrillPoint, Motion, Observer, Position};
@@ -207,11 +209,12 @@ impl Ctx {
             .filter(|t| matches!(t.kind, TokenKind::Word | TokenKind::Ident | TokenKind::Args))
             .collect::<Vec<_>>();
         let insert_at = content.last().map_or(v.start, |t| t.end as usize);
+        // Words are separated by spaces unless the block packs two or more words tightly.
         let spaced = v
             .tokens
             .windows(2)
             .any(|w| w[0].kind == TokenKind::Space && w[1].kind == TokenKind::Word)
-            || !v.tokens.iter().any(|t| t.kind == TokenKind::Word);
+            || v.words.len() < 2;
         let lower = v
             .words
             .first()
@@ -588,90 +591,33 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             IncrementalR::InitialLevel => self.c_initial,
         };
         let old_z = self.cpos[2];
-        // R first: in G91 Z is measured from it.
+        // R first: in G91 Z is measured from it. Inserted words still read X Y Z R.
+        let (mut ins_r, mut ins_z) = (String::new(), String::new());
         let r_c = if inc {
             let b = base?;
-            b + self.put(
-                b'R',
-                slots[3].as_ref(),
-                t.r - b,
-                self.c_cycle_r,
-                false,
-                ins,
-                spaced,
-                lower,
-                sib,
-            )
+            b + self.put(b'R', slots[3].as_ref(), t.r - b, self.c_cycle_r, false, &mut ins_r, spaced, lower, sib)
         } else {
-            self.put(
-                b'R',
-                slots[3].as_ref(),
-                t.r,
-                self.c_cycle_r,
-                false,
-                ins,
-                spaced,
-                lower,
-                sib,
-            )
+            self.put(b'R', slots[3].as_ref(), t.r, self.c_cycle_r, false, &mut ins_r, spaced, lower, sib)
         };
         self.c_cycle_r = Some(if inc { r_c - base? } else { r_c });
         let z_c = if inc {
-            r_c + self.put(
-                b'Z',
-                slots[2].as_ref(),
-                t.z - r_c,
-                self.c_cycle_z,
-                false,
-                ins,
-                spaced,
-                lower,
-                sib,
-            )
+            r_c + self.put(b'Z', slots[2].as_ref(), t.z - r_c, self.c_cycle_z, false, &mut ins_z, spaced, lower, sib)
         } else {
-            self.put(
-                b'Z',
-                slots[2].as_ref(),
-                t.z,
-                self.c_cycle_z,
-                false,
-                ins,
-                spaced,
-                lower,
-                sib,
-            )
+            self.put(b'Z', slots[2].as_ref(), t.z, self.c_cycle_z, false, &mut ins_z, spaced, lower, sib)
         };
         self.c_cycle_z = Some(if inc { z_c - r_c } else { z_c });
         for a in 0..2 {
             let desired = [t.x, t.y][a];
             let c = self.cpos[a]?;
             let w = if inc {
-                c + self.put(
-                    LETTERS[a],
-                    slots[a].as_ref(),
-                    desired - c,
-                    Some(0.0),
-                    force_xy,
-                    ins,
-                    spaced,
-                    lower,
-                    sib,
-                )
+                c + self.put(LETTERS[a], slots[a].as_ref(), desired - c, Some(0.0), force_xy, ins, spaced, lower, sib)
             } else {
-                self.put(
-                    LETTERS[a],
-                    slots[a].as_ref(),
-                    desired,
-                    Some(c),
-                    force_xy,
-                    ins,
-                    spaced,
-                    lower,
-                    sib,
-                )
+                self.put(LETTERS[a], slots[a].as_ref(), desired, Some(c), force_xy, ins, spaced, lower, sib)
             };
             self.cpos[a] = Some(w);
         }
+        ins.push_str(&ins_z);
+        ins.push_str(&ins_r);
         let old = old_z.map(|z| z.max(r_c));
         self.cpos[2] = if retract_r {
             Some(r_c)

@@ -1,0 +1,114 @@
+use super::*;
+use crate::interp::holes;
+
+fn dialect(name: &str) -> Dialect {
+    Dialect::builtin(name).unwrap()
+}
+
+/// A synthetic correction: a function of the hole position, different for every hole.
+fn shift(h: &DrillPoint) -> [f64; 3] {
+    let k = if h.units == crate::units::Units::Inch { 1.0 / 25.4 } else { 1.0 };
+    [k * (0.1 + h.x * 1e-3), k * (-0.05 + h.y * 2e-4 + h.x * 1e-4), k * (0.02 + h.x * 1e-5)]
+}
+
+/// Moves every hole by `shift`, re-parses the output and checks that every hole moved by
+/// exactly its offset (within half the resolution) and that every patch replaced a number.
+fn round_trip(src: &str, d: &str) -> String {
+    let d = dialect(d);
+    let (before, out) = holes(src.as_bytes(), &d);
+    assert!(!out.has_errors(), "{:?}", out.diagnostics);
+    let rw = rewrite(src.as_bytes(), &d, |h| Target::moved(h, shift(h)));
+    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+    let text = apply(src.as_bytes(), &rw.patches).unwrap();
+    let (after, out2) = holes(&text, &d);
+    assert!(!out2.has_errors(), "{:?}\n{}", out2.diagnostics, String::from_utf8_lossy(&text));
+    assert_eq!(before.len(), after.len(), "{}", String::from_utf8_lossy(&text));
+    for (b, a) in before.iter().zip(&after) {
+        let s = shift(b);
+        let tol = 0.5 * 10f64.powi(-(d.min_decimals(b.units) as i32)) + 1e-9;
+        // Explicit drilling keeps its approach height: only the plunge depth moves.
+        let dr = if b.cycle == CycleId::Explicit { 0.0 } else { s[2] };
+        for (k, (orig, new, ds)) in [(b.x, a.x, s[0]), (b.y, a.y, s[1]), (b.z, a.z, s[2]), (b.r, a.r, dr)].into_iter().enumerate() {
+            assert!((orig + ds - new).abs() <= tol * 2.0, "hole {} axis {k}: {orig} + {ds} != {new}\n{}", b.index, String::from_utf8_lossy(&text));
+        }
+    }
+    for p in &rw.patches {
+        if !p.range.is_empty() {
+            let old = &src.as_bytes()[p.range.clone()];
+            let n = crate::syntax::number_at(old, 0, old.len(), true);
+            assert!(n.is_some_and(|n| n.range.end == old.len()), "patch replaced non-number {:?}", String::from_utf8_lossy(old));
+        }
+    }
+    String::from_utf8(text).unwrap()
+}
+
+#[test]
+fn no_correction_is_byte_identical() {
+    for (src, d) in [
+        ("%\nO1\nG90 G81 X1. Y2. Z-3. R1.\nX5.\nM30\n%\n", "fanuc"),
+        ("G0 X0 Y0 Z5\nG91 G81 X10 R-3 Z-4 L4\nM2\n", "linuxcnc"),
+    ] {
+        let rw = rewrite(src.as_bytes(), &dialect(d), Target::of);
+        assert!(rw.patches.is_empty(), "{:?}", rw.patches);
+        assert_eq!(apply(src.as_bytes(), &rw.patches).unwrap(), src.as_bytes());
+    }
+}
+
+#[test]
+fn fanuc_continuation_keeps_style_and_inserts_inherited_words() {
+    let src = "%\r\nO1000\r\nG90 G0 X0. Y0. Z50.\r\nG99 G81 X100. Y150. Z-6. R2. F100.\r\nX200.\r\nX300.\r\nG80\r\nG0 Z50.\r\nM30\r\n%\r\n";
+    let out = round_trip(src, "fanuc");
+    assert!(out.contains("X100.200 Y149.990 Z-5.979 R2.021"), "{out}");
+    // The continuation block inherited Y, Z and R; they move differently now.
+    assert!(out.contains("\r\nX200.300 Y150.000 Z-5.978 R2.022\r\n"), "{out}");
+    assert!(out.ends_with("M30\r\n%\r\n"));
+}
+
+#[test]
+fn g91_repeats_expand_when_holes_move_differently() {
+    let src = "G21 G90 G0 X0 Y0 Z10\nG91 G98 G81 X25 Y0 R-8 Z-5 L3\nG90 G80 G0 Z10\nM2\n";
+    let out = round_trip(src, "linuxcnc");
+    assert!(out.contains("L1"), "{out}");
+}
+
+#[test]
+fn g99_incremental_continuation_follows_linuxcnc() {
+    let src = "G21 G90 G0 X0 Y50 Z10\nG99 G91 G81 X10 R-8 Z-5 L2\nX10\nG90 G80\nM2\n";
+    round_trip(src, "linuxcnc");
+}
+
+#[test]
+fn explicit_drilling_moves_the_positioning_block() {
+    let src = "%\nO2\nG90 G0 X10. Y20.\nG0 Z2.\nG1 Z-5. F200.\nG0 Z5.\nG0 X30.\nG0 Z2.\nG1 Z-5.\nG0 Z5.\nM30\n%\n";
+    let out = round_trip(src, "fanuc");
+    // The second position inherited Y, which now has to be written.
+    assert!(out.contains("G0 X30.130 Y19.957\n"), "{out}");
+}
+
+#[test]
+fn sinumerik_mcall_shifts_the_cycle_depth() {
+    let src = "%_N_PANEL_MPF\n;$PATH=/_N_MPF_DIR\nG71 G90 G0 X0 Y0 Z50\nMCALL CYCLE81(10, 0, 2, -5, )\nX10 Y10\nX20 Y10\nMCALL\nM30\n";
+    let out = round_trip(src, "sinumerik");
+    assert!(out.contains("MCALL CYCLE81(10, 0.020, 2, -4.980, )\nX10.110"), "{out}");
+}
+
+#[test]
+fn inch_program_gets_four_decimals() {
+    let src = "%\nO3\nG20 G90 G0 X0. Y0. Z1.\nG83 X1.2500 Y2.5000 Z-.5 R.1 Q.1 F10.\nX2.5\nG80\nM30\n%\n";
+    let out = round_trip(src, "fanuc");
+    assert!(out.contains("Z-.4992 R.1008"), "{out}");
+}
+
+#[test]
+fn plane_move_after_a_corrected_hole_is_restored() {
+    let src = "G90 G0 X0 Y0 Z5\nG81 X10 Y10 R2 Z-3\nG80\nG0 X50\nG1 X60 Y0 F100\nM2\n";
+    let out = round_trip(src, "linuxcnc");
+    // `G0 X50` inherited Y from the corrected hole: it gets the original Y back.
+    assert!(out.contains("G0 X50 Y10.000"), "{out}");
+}
+
+#[test]
+fn overlapping_patches_are_refused() {
+    let p = [Patch { range: 0..3, text: "a".into() }, Patch { range: 2..4, text: "b".into() }];
+    assert!(apply(b"hello", &p).is_err());
+}
