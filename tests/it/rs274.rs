@@ -100,7 +100,10 @@ pub fn run(ngc: &Path) -> Result<String, String> {
             String::from_utf8_lossy(&output.stderr)
         ));
     }
-    fs::read_to_string(&out).map_err(|e| format!("cannot read rs274 output: {e}"))
+    // Comments are echoed as they are, and a program's comments may be Latin-1.
+    fs::read(&out)
+        .map(|b| String::from_utf8_lossy(&b).into_owned())
+        .map_err(|e| format!("cannot read rs274 output: {e}"))
 }
 
 /// The first three numeric arguments of a canonical call such as
