@@ -72,7 +72,9 @@ pub fn run(ngc: &Path) -> Result<String, String> {
         // parameter file (which it rewrites when it ends) and its own libraries.
         let tbl = scratch.0.join("tools.tbl");
         let var = scratch.0.join("params.var");
-        let tools: String = (1..100).map(|i| format!("T{i} P{i} Z0 D6 ;tool {i}\n")).collect();
+        let tools: String = (1..100)
+            .map(|i| format!("T{i} P{i} Z0 D6 ;tool {i}\n"))
+            .collect();
         fs::write(&tbl, tools).map_err(|e| e.to_string())?;
         fs::write(&var, "5220\t1.000000\n").map_err(|e| e.to_string())?;
         if let Some(lib) = exe.parent().and_then(Path::parent).map(|p| p.join("lib")) {
@@ -178,7 +180,12 @@ pub fn drill_points(canon: &str) -> Vec<[f64; 4]> {
 fn expected_holes(csv: &Path) -> Result<Vec<(usize, [f64; 4])>, String> {
     let text = fs::read_to_string(csv).map_err(|e| format!("{}: {e}", csv.display()))?;
     let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').map(str::trim).collect();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .collect();
     let col = |name: &str| {
         header
             .iter()
@@ -197,10 +204,7 @@ fn expected_holes(csv: &Path) -> Result<Vec<(usize, [f64; 4])>, String> {
                 .and_then(|s| s.parse().ok())
                 .ok_or_else(|| format!("{}: row {}: bad field {c}", csv.display(), i + 2))
         };
-        out.push((
-            get(cl)? as usize,
-            [get(cx)?, get(cy)?, get(cz)?, get(cr)?],
-        ));
+        out.push((get(cl)? as usize, [get(cx)?, get(cy)?, get(cz)?, get(cr)?]));
     }
     Ok(out)
 }
@@ -265,7 +269,9 @@ fn rs274_agrees_with_expected() {
         if std::env::var_os("CI").is_some() {
             panic!("rs274 is missing under CI: run .ci/install-rs274.sh or set HOLECOMP_RS274");
         }
-        eprintln!("notice: rs274 not installed, differential test skipped (bash .ci/install-rs274.sh)");
+        eprintln!(
+            "notice: rs274 not installed, differential test skipped (bash .ci/install-rs274.sh)"
+        );
         return;
     }
     let fixtures = linuxcnc_fixtures();
