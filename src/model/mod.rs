@@ -86,3 +86,7 @@ pub enum Outside {
     /// Evaluate the model at the nearest point of its region (flagged).
     Clamp,
 }
+
+pub mod axis;
+pub mod iso230;
+pub mod surface;
