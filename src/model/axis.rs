@@ -725,7 +725,7 @@ impl AxisReport {
             );
             let _ = writeln!(s, "  coefficients (physical units):");
             for t in &c.coefficients {
-                let _ = writeln!(s, "    {:<10} {:>16.9e} {}", t.term, t.coefficient, t.unit);
+                let _ = writeln!(s, "    {:<10} {:>13.5e} {}", t.term, t.coefficient, t.unit);
             }
         }
         for iso in &self.iso230 {
@@ -816,8 +816,11 @@ pub struct GridStudy {
     pub statistic: String,
     /// One row per subsample, finest first.
     pub rows: Vec<GridRow>,
-    /// Index into `rows` of the recommended grid.
+    /// Index into `rows` of the recommended grid (by the mean |residual|).
     pub recommended: Option<usize>,
+    /// The same rule applied to the largest |residual| instead (the stricter reading of
+    /// the paper's "all residuals under 0.02 mm"), for comparison.
+    pub recommended_by_max: Option<usize>,
     /// Why.
     pub reason: String,
 }
@@ -978,6 +981,12 @@ pub fn grid_study(
     }
     let passes = |r: &GridRow| r.mean_residual.is_some_and(|m| m < threshold);
     let recommended = rows.iter().take_while(|r| passes(r)).count().checked_sub(1);
+    let passes_max = |r: &GridRow| r.max_residual.is_some_and(|m| m < threshold);
+    let recommended_by_max = rows
+        .iter()
+        .take_while(|r| passes_max(r))
+        .count()
+        .checked_sub(1);
     let names: Vec<&str> = comps.iter().map(|&k| AXIS_NAMES[k]).collect();
     let statistic = format!(
         "mean |residual| over all {} measured targets, components {} combined",
@@ -985,6 +994,13 @@ pub fn grid_study(
         names.join(", ")
     );
     let fmt_len = |r: &GridRow| lengths_text(&r.grid_length);
+    let by_max = match recommended_by_max {
+        Some(i) => format!(
+            "; by the largest |residual| instead it would be {} mm",
+            fmt_len(&rows[i])
+        ),
+        None => "; no grid keeps every |residual| under the threshold".to_string(),
+    };
     let reason = match recommended {
         Some(i) => format!(
             "recommended: grid length {} mm ({} points), the coarsest grid whose mean |residual| \
@@ -997,13 +1013,14 @@ pub fn grid_study(
             "no grid has a mean |residual| under {threshold} mm, not even the measured one: \
              raise the order, or measure a finer grid"
         ),
-    };
+    } + &by_max;
     Ok(GridStudy {
         unit: "mm",
         threshold,
         statistic,
         rows,
         recommended,
+        recommended_by_max,
         reason,
     })
 }
@@ -1259,6 +1276,7 @@ mod tests {
         );
         assert_eq!(study.recommended, Some(4), "{text}");
         assert!(text.contains("100.0 mm (9 points)"), "{text}");
+        assert_eq!(study.recommended_by_max, Some(4), "{text}");
 
         // Add a wave repeating every 4 grid lines along x, g = a·cos(π·i/2) = a, 0, −a, 0:
         // the full grid and every 2nd line (g = ±a alternating) see it average out, so the
@@ -1281,6 +1299,8 @@ mod tests {
         assert!((mean(3) - 0.03).abs() < 0.004, "{text}");
         // So 40 mm is recommended: 60 mm (every 3rd line) or 80 mm fails the threshold.
         assert_eq!(study.recommended, Some(1), "{text}");
+        // Every grid leaves |g| = a = 0.03 somewhere: none passes on the maximum.
+        assert_eq!(study.recommended_by_max, None, "{text}");
         assert!(study.statistic.contains("mean |residual|"));
 
         // A threshold under the measured grid's own residual recommends nothing.
@@ -1291,5 +1311,55 @@ mod tests {
             grid_study(&wavy, &o, -1.0),
             Err(AxisError::BadOption { .. })
         ));
+    }
+
+    /// Reads the committed sample tracker CSV (plain `x,y,z,mx,my,mz`, header first).
+    fn sample_points() -> Vec<TrackerPoint> {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/samples/fuselage-joint/fuselage-joint.tracker.csv"
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        text.lines()
+            .enumerate()
+            .skip(1)
+            .map(|(i, line)| {
+                let v: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
+                TrackerPoint {
+                    commanded: Vec3::new(v[0], v[1], v[2]),
+                    measured: Vec3::new(v[3], v[4], v[5]),
+                    run: None,
+                    direction: None,
+                    row: i + 1,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fuselage_joint_sample_fits_like_the_paper() {
+        let pts = sample_points();
+        assert_eq!(pts.len(), 180);
+        let errors: Vec<f64> = pts.iter().map(|p| p.error().x).collect();
+        let mean = errors.iter().sum::<f64>() / 180.0;
+        assert!((-0.07..=-0.05).contains(&mean), "mean {mean}");
+        // The sidecar: order 2, components x and y, outside refuse.
+        let fit = AxisFit::fit(&pts, &opts([true, true, false], Outside::Refuse)).unwrap();
+        let r = fit.report();
+        let x = &r.components[0].stats;
+        assert!(x.r_squared.unwrap() > 0.98, "{}", r.render_text());
+        assert!(x.rmsd < 0.006);
+        // Every hole of the program (X 10..270, Y 10..210 plus the work offset) is inside
+        // the box, converges, and moves by far less than max_correction = 1.0 mm.
+        for (px, py) in [(10.0, 10.0), (270.0, 210.0), (10.0, 210.0), (140.0, 110.0)] {
+            let t = Vec3::new(500.0 + px, 300.0 + py, -100.0);
+            let (c, flag) = fit.command_for(t).unwrap();
+            assert_eq!(flag, None);
+            assert!((c - t).norm() < 0.2);
+        }
+        let text = r.render_text();
+        insta::with_settings!({snapshot_path => "../../snapshots", prepend_module_to_snapshot => false}, {
+            insta::assert_snapshot!("fuselage_joint_axis_fit", text);
+        });
     }
 }
