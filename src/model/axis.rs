@@ -133,6 +133,12 @@ pub enum AxisError {
         /// Box maximum on that axis.
         max: f64,
     },
+    /// A target with a NaN or infinite coordinate.
+    #[error("target ({}, {}, {}) has a coordinate that is not a finite number", target.x, target.y, target.z)]
+    NonFiniteTarget {
+        /// The target.
+        target: Vec3,
+    },
     /// The fixed-point iteration did not converge.
     #[error(
         "axis compensation did not converge for target ({:.4}, {:.4}, {:.4}) within {steps} \
@@ -344,7 +350,15 @@ impl AxisFit {
         let any_direction = groups
             .iter()
             .any(|g| g.directions.iter().any(Option::is_some));
-        let mut skipped_rows = 0;
+        let skipped_rows = if any_direction {
+            groups
+                .iter()
+                .flat_map(|g| &g.directions)
+                .filter(|d| d.is_none())
+                .count()
+        } else {
+            0
+        };
         for &k in &self.varying.clone() {
             let fit = &self.fits[k];
             let mut before = Vec::new();
@@ -364,7 +378,7 @@ impl AxisFit {
                     match (any_direction, d) {
                         (false, _) | (true, Some(Approach::Positive)) => b.up.push(e[k]),
                         (true, Some(Approach::Negative)) => b.down.push(e[k]),
-                        (true, None) => skipped_rows += 1,
+                        (true, None) => {}
                     }
                 }
                 let a = TargetSamples {
@@ -392,7 +406,7 @@ impl AxisFit {
             self.notes.push(format!(
                 "{} tracker rows without a direction were left out of the ISO 230-2 figures \
                  (other rows name one)",
-                skipped_rows / self.varying.len().max(1)
+                skipped_rows
             ));
         }
         if self.varying.len() > 1 && !self.iso.is_empty() {
@@ -467,11 +481,7 @@ impl AxisFit {
     /// the nearest point of the box; the last two return a flag.
     pub fn command_for(&self, target: Vec3) -> Result<(Vec3, Option<AxisFlag>), AxisError> {
         if !target.iter().all(|v| v.is_finite()) {
-            return Err(AxisError::NoConvergence {
-                target,
-                steps: 0,
-                last_step: f64::NAN,
-            });
+            return Err(AxisError::NonFiniteTarget { target });
         }
         let (clamp, flag) = match self.outside_box(&target) {
             None => (false, None),
@@ -1361,5 +1371,79 @@ mod tests {
         insta::with_settings!({snapshot_path => "../../snapshots", prepend_module_to_snapshot => false}, {
             insta::assert_snapshot!("fuselage_joint_axis_fit", text);
         });
+    }
+
+    #[test]
+    fn large_but_contracting_slope_still_converges() {
+        // e_x = −0.5·(x − 50) + 0.0004·(x − 50)²: ∂e/∂x between −0.54 and −0.46 on the box,
+        // far steeper than any real axis; the iteration still contracts, and the residual
+        // of c + e(c) = t at the returned c is the next step, under the 1e-6 tolerance.
+        let pts: Vec<TrackerPoint> = (0..=10)
+            .map(|i| {
+                let c = Vec3::new(i as f64 * 10.0, 0.0, 0.0);
+                let d = c.x - 50.0;
+                point(c, Vec3::new(-0.5 * d + 0.0004 * d * d, 0.0, 0.0), i + 2)
+            })
+            .collect();
+        let fit = AxisFit::fit(&pts, &opts([true, false, false], Outside::Refuse)).unwrap();
+        let t = Vec3::new(70.0, 0.0, 0.0);
+        let (c, _) = fit.command_for(t).unwrap();
+        assert!((c.x + fit.error_at(&c).x - t.x).abs() < 1e-6);
+    }
+
+    #[test]
+    fn grid_with_directions_skips_unlabelled_rows() {
+        let mut pts = Vec::new();
+        for (dir, b) in [
+            (Some(Approach::Positive), 0.005),
+            (Some(Approach::Positive), 0.006),
+            (Some(Approach::Negative), -0.005),
+            (Some(Approach::Negative), -0.004),
+            (None, 0.5),
+        ] {
+            for p in plane_grid(paper_like, 20.0) {
+                let mut q = point(p.commanded, p.error() + Vec3::new(b, 0.0, 0.0), p.row);
+                q.direction = dir;
+                pts.push(q);
+            }
+        }
+        let fit = AxisFit::fit(&pts, &opts([true, false, false], Outside::Refuse)).unwrap();
+        let r = fit.report();
+        assert_eq!(r.repeated_targets, 180);
+        assert_eq!(r.iso230.len(), 2, "one per varying axis");
+        let x = &r.iso230[0];
+        // Reversal 0.0055 − (−0.0045) = 0.010 at every target.
+        assert!((x.before.reversal.unwrap() - 0.010).abs() < 1e-9);
+        assert!(x.compensated && !r.iso230[1].compensated);
+        assert_eq!(r.iso230[1].before, r.iso230[1].after);
+        assert!(r
+            .notes
+            .iter()
+            .any(|n| n.contains("180 tracker rows without a direction")));
+        let json = serde_json::to_value(&r).unwrap();
+        assert_eq!(json["iso230"][0]["axis"], "x");
+        assert_eq!(json["dropped_axes"][0]["axis"], "z");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn inversion_meets_the_target(
+            a in -0.1f64..0.1, bx in -2e-4f64..2e-4, by in -2e-4f64..2e-4,
+            cxx in -1e-6f64..1e-6, cxy in -1e-6f64..1e-6,
+            tx in 500.0f64..780.0, ty in 300.0f64..520.0,
+        ) {
+            let f = |c: &Vec3| {
+                let (x, y) = (c.x - 640.0, c.y - 410.0);
+                let e = a + bx * x + by * y + cxx * x * x + cxy * x * y;
+                Vec3::new(e, 0.5 * e, 0.0)
+            };
+            let pts = plane_grid(f, 20.0);
+            let fit = AxisFit::fit(&pts, &opts([true, true, false], Outside::Refuse)).unwrap();
+            let t = Vec3::new(tx, ty, -100.0);
+            let (c, flag) = fit.command_for(t).unwrap();
+            proptest::prop_assert!(flag.is_none());
+            let reached = c + f(&c);
+            proptest::prop_assert!((reached - t).norm() < 1e-6, "{} vs {}", reached, t);
+        }
     }
 }

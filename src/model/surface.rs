@@ -119,9 +119,9 @@ pub enum SurfaceError {
     },
     /// `order = auto` found no order that the data supports.
     #[error(
-        "order \"auto\" found no usable order: {points} distinct positions are too few for \
-         even a first-order surface with {points_per_term} points per term; give a fixed \
-         order or measure more points"
+        "order \"auto\" found no usable order: no order from 1 to 4 fits {points} distinct \
+         positions with at least {points_per_term} points per term and a defined leave-one-out \
+         error; give a fixed order or measure more points"
     )]
     NoAutoOrder {
         /// Distinct positions.
