@@ -86,3 +86,9 @@ pub enum Outside {
     /// Evaluate the model at the nearest point of its region (flagged).
     Clamp,
 }
+
+pub mod bilinear;
+pub mod gravity;
+pub mod plane;
+pub mod solvers;
+pub mod workpiece;

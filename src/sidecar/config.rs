@@ -1,0 +1,627 @@
+//! The TOML half of the sidecar: serde structs that mirror the file, the translation of
+//! serde's messages into ours, and the checks that tie the tables together.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::{
+    refs, resolve, tracker, AxisConfig, AxisOrder, BilinearConfig, GravityConfig, Limits, Sidecar,
+    SidecarError,
+};
+use crate::model::solvers::SolverKind;
+use crate::model::{Outside, Role, Vec3};
+use crate::units::Units;
+
+const TOP: &[&str] = &[
+    "units",
+    "reference_holes",
+    "bilinear",
+    "gravity",
+    "axis",
+    "limits",
+];
+const REFS: &[&str] = &["csv"];
+const BILINEAR: &[&str] = &["outside"];
+const GRAVITY: &[&str] = &[
+    "span_axis",
+    "supports",
+    "direction",
+    "solver",
+    "coefficient",
+    "seed",
+    "population",
+    "generations",
+    "outside",
+];
+const AXIS: &[&str] = &[
+    "csv",
+    "order",
+    "components",
+    "work_offset",
+    "outside",
+    "grid_threshold",
+];
+const LIMITS: &[&str] = &["max_correction"];
+
+/// Default seed of the genetic solver.
+pub const DEFAULT_SEED: u64 = 1;
+/// Default population of the genetic solver.
+pub const DEFAULT_POPULATION: usize = 64;
+/// Default generations of the genetic solver.
+pub const DEFAULT_GENERATIONS: usize = 120;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    units: Units,
+    reference_holes: Option<RawRefs>,
+    bilinear: Option<RawBilinear>,
+    gravity: Option<RawGravity>,
+    axis: Option<RawAxis>,
+    limits: Option<RawLimits>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRefs {
+    csv: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBilinear {
+    #[serde(default)]
+    outside: Outside,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGravity {
+    span_axis: String,
+    supports: Vec<f64>,
+    direction: Vec<f64>,
+    solver: Option<SolverKind>,
+    coefficient: Option<f64>,
+    seed: Option<u64>,
+    population: Option<usize>,
+    generations: Option<usize>,
+    outside: Option<Outside>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    csv: String,
+    order: Option<toml::Value>,
+    components: Option<Vec<String>>,
+    work_offset: Option<Vec<f64>>,
+    outside: Option<Outside>,
+    grid_threshold: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    max_correction: Option<f64>,
+}
+
+/// Finds lines, tables and keys in the sidecar text for messages.
+struct Locator<'a> {
+    text: &'a str,
+}
+
+impl<'a> Locator<'a> {
+    fn line_of(&self, offset: usize) -> usize {
+        let offset = offset.min(self.text.len());
+        self.text[..offset].bytes().filter(|&b| b == b'\n').count() + 1
+    }
+
+    fn line_text(&self, line: usize) -> &'a str {
+        self.text.lines().nth(line - 1).unwrap_or("")
+    }
+
+    /// The table whose section holds `line` ("" for the top level).
+    fn table_at(&self, line: usize) -> String {
+        let mut table = String::new();
+        for l in self.text.lines().take(line) {
+            if let Some(name) = header_name(l) {
+                table = name;
+            }
+        }
+        table
+    }
+
+    /// The line of `key` in `table` ("" for the top level).
+    fn find_key(&self, table: &str, key: &str) -> Option<usize> {
+        let mut current = String::new();
+        for (i, l) in self.text.lines().enumerate() {
+            if let Some(name) = header_name(l) {
+                current = name;
+                continue;
+            }
+            if current == table {
+                if let Some((k, _)) = l.split_once('=') {
+                    if k.trim().trim_matches('"') == key {
+                        return Some(i + 1);
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// The key written on `line`, if the line is `key = value`.
+    fn key_on(&self, line: usize) -> Option<String> {
+        let l = self.line_text(line);
+        if header_name(l).is_some() {
+            return None;
+        }
+        l.split_once('=')
+            .map(|(k, _)| k.trim().trim_matches('"').to_string())
+    }
+}
+
+fn header_name(line: &str) -> Option<String> {
+    let t = line.trim();
+    let inner = t.strip_prefix('[')?;
+    let end = inner.find(']')?;
+    Some(inner[..end].trim().to_string())
+}
+
+fn known_fields(table: &str) -> &'static [&'static str] {
+    match table {
+        "reference_holes" => REFS,
+        "bilinear" => BILINEAR,
+        "gravity" => GRAVITY,
+        "axis" => AXIS,
+        "limits" => LIMITS,
+        _ => TOP,
+    }
+}
+
+fn table_label(table: &str) -> String {
+    if table.is_empty() {
+        "the top level".to_string()
+    } else {
+        format!("[{table}]")
+    }
+}
+
+fn dotted(table: &str, key: &str) -> String {
+    if table.is_empty() {
+        key.to_string()
+    } else {
+        format!("{table}.{key}")
+    }
+}
+
+fn between<'m>(message: &'m str, start: &str, end: &str) -> Option<&'m str> {
+    let rest = &message[message.find(start)? + start.len()..];
+    Some(&rest[..rest.find(end)?])
+}
+
+/// Turns a serde/toml error into our message.
+fn translate(e: toml::de::Error, text: &str, file: &str) -> SidecarError {
+    let loc = Locator { text };
+    let message = e.message().trim().to_string();
+    let line = e.span().map(|s| loc.line_of(s.start));
+    let table = line.map(|l| loc.table_at(l)).unwrap_or_default();
+    let key = line.and_then(|l| loc.key_on(l));
+
+    if let Some(field) = between(&message, "unknown field `", "`") {
+        // The span may point at the table rather than the key: find the key's own line.
+        let line = loc.find_key(&table, field).or(line);
+        return SidecarError::UnknownField {
+            file: file.to_string(),
+            line,
+            field: dotted(&table, field),
+            table: table_label(&table),
+            known: known_fields(&table).to_vec(),
+        };
+    }
+    if let Some(field) = between(&message, "missing field `", "`") {
+        // A missing field is reported at the table that lacks it; for the top level the
+        // span is the whole document.
+        let table = if line.is_some_and(|l| header_name(loc.line_text(l)).is_some()) {
+            table
+        } else if known_fields("").contains(&field) {
+            String::new()
+        } else {
+            table
+        };
+        let advice = match (table.as_str(), field) {
+            ("", "units") => "add `units = \"mm\"` or `units = \"inch\"` at the top".to_string(),
+            (t, f) => format!("add `{f} = ...` under [{t}]"),
+        };
+        return SidecarError::Missing {
+            file: file.to_string(),
+            what: format!("field `{}`", dotted(&table, field)),
+            advice,
+        };
+    }
+    let field = key
+        .as_deref()
+        .map(|k| dotted(&table, k))
+        .unwrap_or_else(|| table.clone());
+    if let Some(value) = between(&message, "unknown variant `", "`") {
+        let expected = message
+            .split_once("expected ")
+            .map(|(_, e)| e.to_string())
+            .unwrap_or_default();
+        let what = if field == "units" {
+            "units".to_string()
+        } else {
+            "value".to_string()
+        };
+        return SidecarError::Invalid {
+            file: file.to_string(),
+            line,
+            field: Some(field),
+            problem: format!("unknown {what} \"{value}\"; use one of {expected}"),
+        };
+    }
+    if let Some(rest) = message.strip_prefix("invalid type: ") {
+        let (found, expected) = rest.split_once(", expected ").unwrap_or((rest, "?"));
+        return SidecarError::WrongType {
+            file: file.to_string(),
+            line,
+            field,
+            expected: friendly_type(expected),
+            found: found.to_string(),
+        };
+    }
+    if message.starts_with("invalid value: ") || message.starts_with("invalid length ") {
+        return SidecarError::Invalid {
+            file: file.to_string(),
+            line,
+            field: Some(field),
+            problem: format!("{message}; correct the value"),
+        };
+    }
+    SidecarError::Syntax {
+        file: file.to_string(),
+        line,
+        message: message.to_lowercase(),
+    }
+}
+
+fn friendly_type(serde_name: &str) -> String {
+    match serde_name {
+        "f64" => "a number".to_string(),
+        "u64" | "usize" => "a non-negative integer".to_string(),
+        "a string" | "a sequence" => serde_name.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// Checks and converts the sidecar text.
+pub(super) fn parse(text: &str, path: &Path) -> Result<Sidecar, SidecarError> {
+    let file = path.display().to_string();
+    let raw: Raw = toml::from_str(text).map_err(|e| translate(e, text, &file))?;
+    let loc = Locator { text };
+    let invalid = |table: &str, key: &str, problem: String| SidecarError::Invalid {
+        file: file.clone(),
+        line: loc.find_key(table, key),
+        field: Some(dotted(table, key)),
+        problem,
+    };
+    let units = raw.units;
+
+    // The reference holes are needed by both workpiece models and only by them.
+    let needed_by = match (&raw.bilinear, &raw.gravity) {
+        (Some(_), Some(_)) => Some("[bilinear] and [gravity] are"),
+        (Some(_), None) => Some("[bilinear] is"),
+        (None, Some(_)) => Some("[gravity] is"),
+        (None, None) => None,
+    };
+    let (reference_holes, reference_csv) = match (&raw.reference_holes, needed_by) {
+        (None, Some(by)) => {
+            return Err(SidecarError::Missing {
+                file,
+                what: "table [reference_holes]".to_string(),
+                advice: format!(
+                "it is required when {by} on; add `[reference_holes]` with `csv = \"<holes>.csv\"`"
+            ),
+            })
+        }
+        (None, None) => (Vec::new(), None),
+        (Some(r), _) => {
+            let csv = read_csv(path, &file, "reference_holes.csv", &r.csv)?;
+            let holes = refs::parse(&csv.1, &csv.0.display().to_string(), units)?;
+            (holes, Some(csv.0))
+        }
+    };
+
+    let bilinear = raw.bilinear.map(|b| BilinearConfig { outside: b.outside });
+
+    let gravity = match raw.gravity {
+        None => None,
+        Some(g) => Some(gravity_config(g, &invalid, &file)?),
+    };
+
+    if needed_by.is_some() {
+        let csv = reference_csv
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        refs::validate(&reference_holes, &csv, gravity.as_ref())?;
+    }
+
+    let axis = match raw.axis {
+        None => None,
+        Some(a) => {
+            let order = match &a.order {
+                None => AxisOrder::Fixed(2),
+                Some(toml::Value::Integer(n)) if (1..=4).contains(n) => AxisOrder::Fixed(*n as u8),
+                Some(toml::Value::String(s)) if s.eq_ignore_ascii_case("auto") => AxisOrder::Auto,
+                Some(other) => {
+                    return Err(invalid(
+                        "axis",
+                        "order",
+                        format!(
+                            "{other} is not an order; write an integer from 1 to 4 or \"auto\""
+                        ),
+                    ))
+                }
+            };
+            let components = match &a.components {
+                None => [true; 3],
+                Some(list) => {
+                    let mut c = [false; 3];
+                    for s in list {
+                        match axis_index(s) {
+                            Some(i) => c[i] = true,
+                            None => {
+                                return Err(invalid(
+                                    "axis",
+                                    "components",
+                                    format!("unknown component \"{s}\"; use \"x\", \"y\" or \"z\""),
+                                ))
+                            }
+                        }
+                    }
+                    if c == [false; 3] {
+                        return Err(invalid(
+                            "axis",
+                            "components",
+                            "the list is empty; name at least one of \"x\", \"y\", \"z\" or remove [axis]"
+                                .to_string(),
+                        ));
+                    }
+                    c
+                }
+            };
+            let work_offset = match &a.work_offset {
+                None => Vec3::zeros(),
+                Some(v) => vec3(v).ok_or_else(|| {
+                    invalid(
+                        "axis",
+                        "work_offset",
+                        format!(
+                            "expected three numbers [x, y, z], found {}; write [x, y, z]",
+                            v.len()
+                        ),
+                    )
+                })?,
+            };
+            let grid_threshold = match a.grid_threshold {
+                None => 0.02 * Units::Mm.factor_to(units),
+                Some(t) if t.is_finite() && t > 0.0 => t,
+                Some(t) => {
+                    return Err(invalid(
+                        "axis",
+                        "grid_threshold",
+                        format!("{t} is not a positive length; write a length in {units}"),
+                    ))
+                }
+            };
+            let (csv_path, csv_text) = read_csv(path, &file, "axis.csv", &a.csv)?;
+            let tracker = tracker::parse(&csv_text, &csv_path.display().to_string(), units)?;
+            Some(AxisConfig {
+                csv: csv_path,
+                tracker,
+                order,
+                components,
+                work_offset,
+                outside: a.outside.unwrap_or_default(),
+                grid_threshold,
+            })
+        }
+    };
+
+    let limits = match raw.limits {
+        None => Limits::default(),
+        Some(l) => {
+            if let Some(m) = l.max_correction {
+                if !(m.is_finite() && m > 0.0) {
+                    return Err(invalid(
+                        "limits",
+                        "max_correction",
+                        format!("{m} is not a positive length; write a length in {units}"),
+                    ));
+                }
+            }
+            Limits {
+                max_correction: l.max_correction,
+            }
+        }
+    };
+
+    Ok(Sidecar {
+        path: path.to_path_buf(),
+        bytes: text.as_bytes().to_vec(),
+        units,
+        reference_holes,
+        reference_csv,
+        bilinear,
+        gravity,
+        axis,
+        limits,
+    })
+}
+
+fn gravity_config(
+    g: RawGravity,
+    invalid: &dyn Fn(&str, &str, String) -> SidecarError,
+    file: &str,
+) -> Result<GravityConfig, SidecarError> {
+    let span_axis = axis_index(&g.span_axis).ok_or_else(|| {
+        invalid(
+            "gravity",
+            "span_axis",
+            format!(
+                "unknown axis \"{}\"; use \"x\", \"y\" or \"z\"",
+                g.span_axis
+            ),
+        )
+    })?;
+    let supports: [f64; 2] = match g.supports.as_slice() {
+        [a, b] => [*a, *b],
+        other => {
+            return Err(invalid(
+                "gravity",
+                "supports",
+                format!(
+                    "expected two numbers [hinged end, rolling end], found {}; write [start, end]",
+                    other.len()
+                ),
+            ))
+        }
+    };
+    if !supports.iter().all(|s| s.is_finite()) || supports[0] == supports[1] {
+        return Err(invalid(
+            "gravity",
+            "supports",
+            "the two supports must be different finite positions along the span; correct them"
+                .to_string(),
+        ));
+    }
+    let direction = vec3(&g.direction).ok_or_else(|| {
+        invalid(
+            "gravity",
+            "direction",
+            format!(
+                "expected three numbers [x, y, z], found {}; write e.g. [0.0, -1.0, 0.0]",
+                g.direction.len()
+            ),
+        )
+    })?;
+    let norm = direction.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return Err(invalid(
+            "gravity",
+            "direction",
+            "the gravity direction is zero; write the direction of gravity in program coordinates, e.g. [0.0, -1.0, 0.0]"
+                .to_string(),
+        ));
+    }
+    let solver = g.solver.unwrap_or(SolverKind::Exact);
+    if let Some(c) = g.coefficient {
+        if !(c.is_finite() && c > 0.0) {
+            return Err(invalid(
+                "gravity",
+                "coefficient",
+                format!("{c} is not a positive coefficient; write a = q/(24·E·I) in 1/units³"),
+            ));
+        }
+    }
+    if solver == SolverKind::Theory && g.coefficient.is_none() {
+        return Err(SidecarError::Missing {
+            file: file.to_string(),
+            what: "field `gravity.coefficient`".to_string(),
+            advice: "solver = \"theory\" uses it; add `coefficient = <q/(24·E·I)>` under [gravity] or choose another solver"
+                .to_string(),
+        });
+    }
+    let population = g.population.unwrap_or(super::config::DEFAULT_POPULATION);
+    if population < 4 {
+        return Err(invalid(
+            "gravity",
+            "population",
+            format!("{population} is too small; use at least 4"),
+        ));
+    }
+    let generations = g.generations.unwrap_or(DEFAULT_GENERATIONS);
+    if generations == 0 {
+        return Err(invalid(
+            "gravity",
+            "generations",
+            "0 generations do nothing; use at least 1".to_string(),
+        ));
+    }
+    Ok(GravityConfig {
+        span_axis,
+        supports,
+        direction: direction / norm,
+        solver,
+        coefficient: g.coefficient,
+        seed: g.seed.unwrap_or(DEFAULT_SEED),
+        population,
+        generations,
+        outside: g.outside.unwrap_or_default(),
+    })
+}
+
+fn axis_index(s: &str) -> Option<usize> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "x" => Some(0),
+        "y" => Some(1),
+        "z" => Some(2),
+        _ => None,
+    }
+}
+
+fn vec3(v: &[f64]) -> Option<Vec3> {
+    match v {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Some(Vec3::new(*x, *y, *z)),
+        _ => None,
+    }
+}
+
+/// Reads a CSV named by the sidecar; returns the resolved path and the text.
+fn read_csv(
+    sidecar: &Path,
+    file: &str,
+    field: &str,
+    written: &str,
+) -> Result<(std::path::PathBuf, String), SidecarError> {
+    let resolved = resolve(sidecar, written);
+    let unreadable = |reason: String| SidecarError::CsvUnreadable {
+        file: file.to_string(),
+        field: field.to_string(),
+        written: written.to_string(),
+        shown: resolved.display().to_string(),
+        reason,
+    };
+    let bytes = std::fs::read(&resolved).map_err(|e| {
+        unreadable(match e.kind() {
+            std::io::ErrorKind::NotFound => "no such file".to_string(),
+            _ => e.to_string().to_lowercase(),
+        })
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        unreadable(format!(
+            "not UTF-8 text (byte {}); export it as UTF-8",
+            e.utf8_error().valid_up_to()
+        ))
+    })?;
+    Ok((resolved, text))
+}
+
+/// Interior and check holes must lie between the supports along the span.
+pub(super) fn within_supports(g: &GravityConfig, p: Vec3) -> bool {
+    let s = p[g.span_axis];
+    let (lo, hi) = if g.supports[0] < g.supports[1] {
+        (g.supports[0], g.supports[1])
+    } else {
+        (g.supports[1], g.supports[0])
+    };
+    let tol = 1e-9 * (hi - lo);
+    s >= lo - tol && s <= hi + tol
+}
+
+/// Roles that the gravity fit evaluates along the span.
+pub(super) fn evaluated_by_gravity(role: Role) -> bool {
+    matches!(role, Role::Interior | Role::Check)
+}

@@ -1,0 +1,160 @@
+//! The reference-hole CSV: one row per hole measured by the vision system.
+
+use std::collections::HashMap;
+
+use super::config::{evaluated_by_gravity, within_supports};
+use super::table::Table;
+use super::{GravityConfig, SidecarError};
+use crate::model::bilinear::{BilinearSurface, Corner};
+use crate::model::solvers::SolverKind;
+use crate::model::{ReferenceHole, Role, Vec3};
+use crate::units::Units;
+
+const ROLES: &str = "`corner`, `interior`, `check`";
+
+/// Reads the rows of a reference-hole table; `csv` is the path shown in messages.
+pub(super) fn parse(
+    text: &str,
+    csv: &str,
+    units: Units,
+) -> Result<Vec<ReferenceHole>, SidecarError> {
+    let table_err = |problem| SidecarError::Table {
+        csv: csv.to_string(),
+        problem,
+    };
+    let t = Table::parse(text).map_err(table_err)?;
+    let col = |name: &str| t.require(name, units).map_err(table_err);
+    let id = col("id")?;
+    let role = col("role")?;
+    let cols = [
+        col("x")?,
+        col("y")?,
+        col("z")?,
+        col("mx")?,
+        col("my")?,
+        col("mz")?,
+    ];
+    if t.rows.is_empty() {
+        return Err(table_err(super::table::TableProblem::NoRows));
+    }
+    let mut holes = Vec::with_capacity(t.rows.len());
+    let mut seen: HashMap<String, usize> = HashMap::new();
+    for row in &t.rows {
+        let id_text = t.text(row, id).map_err(table_err)?.to_string();
+        if let Some(first) = seen.get(&id_text) {
+            return Err(SidecarError::Rows {
+                csv: csv.to_string(),
+                line: Some(row.line),
+                problem: format!(
+                    "column `id`: `{id_text}` is used again (first on line {first}); give every hole a unique id"
+                ),
+            });
+        }
+        seen.insert(id_text.clone(), row.line);
+        let role_text = t.text(row, role).map_err(table_err)?;
+        let role = match role_text.to_ascii_lowercase().as_str() {
+            "corner" => Role::Corner,
+            "interior" => Role::Interior,
+            "check" => Role::Check,
+            _ => {
+                return Err(SidecarError::Rows {
+                    csv: csv.to_string(),
+                    line: Some(row.line),
+                    problem: format!(
+                        "column `role`: unknown role `{role_text}`; use one of {ROLES}"
+                    ),
+                })
+            }
+        };
+        let mut v = [0.0; 6];
+        for (k, &c) in cols.iter().enumerate() {
+            v[k] = t.number(row, c).map_err(table_err)?;
+        }
+        holes.push(ReferenceHole {
+            id: id_text,
+            role,
+            nominal: Vec3::new(v[0], v[1], v[2]),
+            measured: Vec3::new(v[3], v[4], v[5]),
+            row: row.line,
+        });
+    }
+    Ok(holes)
+}
+
+/// Checks what the workpiece models need: a valid corner lattice, and with gravity on,
+/// interior holes to fit and every evaluated hole between the supports.
+pub(super) fn validate(
+    holes: &[ReferenceHole],
+    csv: &str,
+    gravity: Option<&GravityConfig>,
+) -> Result<(), SidecarError> {
+    let rows = |line: Option<usize>, problem: String| SidecarError::Rows {
+        csv: csv.to_string(),
+        line,
+        problem,
+    };
+    let corners: Vec<&ReferenceHole> = holes.iter().filter(|h| h.role == Role::Corner).collect();
+    if corners.len() < 4 {
+        let lines = if corners.is_empty() {
+            "none".to_string()
+        } else {
+            corners
+                .iter()
+                .map(|h| format!("`{}` on line {}", h.id, h.row))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        return Err(rows(
+            None,
+            format!(
+                "column `role`: {} corner holes found ({lines}), at least four are needed, one at each corner of the drilling region; mark them with role `corner`",
+                corners.len()
+            ),
+        ));
+    }
+    let input: Vec<Corner> = corners
+        .iter()
+        .map(|h| Corner {
+            nominal: h.nominal,
+            error: h.error(),
+        })
+        .collect();
+    if let Err(e) = BilinearSurface::new(&input) {
+        let name = |i: usize| format!("`{}` (line {})", corners[i].id, corners[i].row);
+        return Err(rows(None, e.describe(&name)));
+    }
+    if let Some(g) = gravity {
+        let axis = ["x", "y", "z"][g.span_axis];
+        for h in holes.iter().filter(|h| evaluated_by_gravity(h.role)) {
+            if !within_supports(g, h.nominal) {
+                return Err(rows(
+                    Some(h.row),
+                    format!(
+                        "column `{axis}`: {} hole `{}` at {axis} = {} lies outside the supports [{}, {}]; move it between the supports or check [gravity] supports",
+                        role_name(h.role),
+                        h.id,
+                        h.nominal[g.span_axis],
+                        g.supports[0],
+                        g.supports[1]
+                    ),
+                ));
+            }
+        }
+        if g.solver != SolverKind::Theory && !holes.iter().any(|h| h.role == Role::Interior) {
+            return Err(rows(
+                None,
+                "column `role`: no interior holes, so the gravity coefficient cannot be fitted; add rows with role `interior` or use solver = \"theory\""
+                    .to_string(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn role_name(role: Role) -> &'static str {
+    match role {
+        Role::Corner => "corner",
+        Role::Interior => "interior",
+        Role::Check => "check",
+    }
+}

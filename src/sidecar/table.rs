@@ -1,0 +1,439 @@
+//! A tolerant reader for the measurement tables that metrology software exports.
+//!
+//! Vision systems and laser trackers write CSV in many local styles: a few comment lines
+//! (`//` or `#`) before the header, a comma, semicolon, tab or runs of spaces between
+//! fields, a unit suffix on the column names (`x_mm`, `x_in`) and sometimes a decimal
+//! comma. This reader accepts all of them, keeps the 1-based line number of every row so
+//! errors can point at it, and checks the unit suffixes against the sidecar's `units`.
+//! It knows nothing about what the columns mean: the two table kinds (reference holes and
+//! tracker grid) pick their columns from it.
+
+use std::fmt;
+
+use crate::units::Units;
+
+/// The field separator detected from the header line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Separator {
+    /// `,`
+    Comma,
+    /// `;`
+    Semicolon,
+    /// A tab.
+    Tab,
+    /// One or more spaces.
+    Spaces,
+}
+
+impl Separator {
+    fn detect(header: &str) -> Separator {
+        if header.contains('\t') {
+            Separator::Tab
+        } else if header.contains(';') {
+            Separator::Semicolon
+        } else if header.contains(',') {
+            Separator::Comma
+        } else {
+            Separator::Spaces
+        }
+    }
+
+    fn split(self, line: &str) -> Vec<String> {
+        match self {
+            Separator::Spaces => line.split_whitespace().map(unquote).collect(),
+            Separator::Comma => split_quoted(line, ','),
+            Separator::Semicolon => split_quoted(line, ';'),
+            Separator::Tab => split_quoted(line, '\t'),
+        }
+    }
+
+    /// Whether a decimal comma can be told apart from the separator.
+    fn allows_decimal_comma(self) -> bool {
+        self != Separator::Comma
+    }
+}
+
+fn unquote(field: &str) -> String {
+    let t = field.trim();
+    let t = t
+        .strip_prefix('"')
+        .and_then(|s| s.strip_suffix('"'))
+        .unwrap_or(t);
+    t.trim().to_string()
+}
+
+/// Splits on `sep`, honouring double-quoted fields (`""` inside quotes is one quote).
+fn split_quoted(line: &str, sep: char) -> Vec<String> {
+    let mut fields = Vec::new();
+    let mut cur = String::new();
+    let mut in_quotes = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        if in_quotes {
+            if c == '"' {
+                if chars.peek() == Some(&'"') {
+                    cur.push('"');
+                    chars.next();
+                } else {
+                    in_quotes = false;
+                }
+            } else {
+                cur.push(c);
+            }
+        } else if c == '"' {
+            in_quotes = true;
+        } else if c == sep {
+            fields.push(cur.trim().to_string());
+            cur.clear();
+        } else {
+            cur.push(c);
+        }
+    }
+    fields.push(cur.trim().to_string());
+    fields
+}
+
+fn is_skippable(line: &str) -> bool {
+    let t = line.trim();
+    t.is_empty() || t.starts_with("//") || t.starts_with('#')
+}
+
+/// What went wrong in a table, without the file name (the caller adds it).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TableProblem {
+    /// No header line at all.
+    Empty,
+    /// A required column is missing from the header.
+    MissingColumn {
+        /// The column's canonical name.
+        column: String,
+        /// The header's column names as written.
+        found: Vec<String>,
+    },
+    /// Two header columns mean the same thing.
+    DuplicateColumn {
+        /// The column's canonical name.
+        column: String,
+    },
+    /// A column's unit suffix contradicts the sidecar `units`.
+    UnitMismatch {
+        /// The column name as written in the header.
+        column: String,
+        /// The unit the suffix names.
+        column_units: Units,
+        /// The sidecar's `units`.
+        sidecar_units: Units,
+    },
+    /// A row has no value for a column.
+    MissingValue {
+        /// 1-based line number.
+        line: usize,
+        /// The column's canonical name.
+        column: String,
+    },
+    /// A value is not a number.
+    NotANumber {
+        /// 1-based line number.
+        line: usize,
+        /// The column's canonical name.
+        column: String,
+        /// The text found.
+        text: String,
+    },
+    /// A value is NaN or infinite.
+    NotFinite {
+        /// 1-based line number.
+        line: usize,
+        /// The column's canonical name.
+        column: String,
+        /// The text found.
+        text: String,
+    },
+    /// No data rows after the header.
+    NoRows,
+}
+
+impl fmt::Display for TableProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TableProblem::Empty => write!(
+                f,
+                "the file has no header line; add a header naming the columns"
+            ),
+            TableProblem::MissingColumn { column, found } => write!(
+                f,
+                "header: column `{column}` is missing (found {}); add the column to the header",
+                if found.is_empty() {
+                    "no columns".to_string()
+                } else {
+                    found
+                        .iter()
+                        .map(|c| format!("`{c}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }
+            ),
+            TableProblem::DuplicateColumn { column } => write!(
+                f,
+                "header: column `{column}` appears more than once; keep one of them"
+            ),
+            TableProblem::UnitMismatch {
+                column,
+                column_units,
+                sidecar_units,
+            } => write!(
+                f,
+                "header: column `{column}` is in {column_units} but the sidecar says units = \"{sidecar_units}\"; \
+                 set `units` in the sidecar to \"{column_units}\" or export the table in {sidecar_units}"
+            ),
+            TableProblem::MissingValue { line, column } => write!(
+                f,
+                "line {line}: column `{column}` has no value; fill it in or delete the row"
+            ),
+            TableProblem::NotANumber { line, column, text } => write!(
+                f,
+                "line {line}: column `{column}`: `{text}` is not a number; write a decimal number"
+            ),
+            TableProblem::NotFinite { line, column, text } => write!(
+                f,
+                "line {line}: column `{column}`: `{text}` is not a finite number; re-measure the point or delete the row"
+            ),
+            TableProblem::NoRows => write!(
+                f,
+                "the file has a header but no data rows; add the measured rows"
+            ),
+        }
+    }
+}
+
+/// A parsed table: the header and the data rows, each with its line number.
+#[derive(Clone, Debug)]
+pub struct Table {
+    /// Column names as written in the header (trimmed, quotes removed).
+    pub header: Vec<String>,
+    /// Canonical column names: lower case, unit suffix removed.
+    canonical: Vec<String>,
+    /// The units named by each column's suffix, if any.
+    column_units: Vec<Option<Units>>,
+    /// The separator found on the header line.
+    pub separator: Separator,
+    /// Data rows: 1-based line number and the fields.
+    pub rows: Vec<Row>,
+}
+
+/// One data row.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// 1-based line number in the file.
+    pub line: usize,
+    /// The fields, trimmed and unquoted.
+    pub fields: Vec<String>,
+}
+
+/// Splits a header name into its canonical name and the unit its suffix names.
+fn canonical_name(name: &str) -> (String, Option<Units>) {
+    let lower = name.trim().to_ascii_lowercase();
+    // Bracketed units: `x [mm]`, `x (in)`.
+    for (open, close) in [('[', ']'), ('(', ')')] {
+        if let (Some(o), true) = (lower.rfind(open), lower.ends_with(close)) {
+            let unit = lower[o + 1..lower.len() - 1].trim().to_string();
+            if let Some(u) = unit_of(&unit) {
+                return (lower[..o].trim().to_string(), Some(u));
+            }
+        }
+    }
+    for (suffix, u) in [
+        ("_mm", Units::Mm),
+        ("_inch", Units::Inch),
+        ("_in", Units::Inch),
+    ] {
+        if let Some(stem) = lower.strip_suffix(suffix) {
+            if !stem.is_empty() {
+                return (stem.to_string(), Some(u));
+            }
+        }
+    }
+    (lower, None)
+}
+
+fn unit_of(s: &str) -> Option<Units> {
+    match s {
+        "mm" => Some(Units::Mm),
+        "in" | "inch" | "inches" => Some(Units::Inch),
+        _ => None,
+    }
+}
+
+impl Table {
+    /// Reads a table from text. Comment lines and blank lines before the header and
+    /// between rows are skipped.
+    pub fn parse(text: &str) -> Result<Table, TableProblem> {
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)));
+        let header_line = loop {
+            match lines.next() {
+                None => return Err(TableProblem::Empty),
+                Some((_, l)) if is_skippable(l.trim_start_matches('\u{feff}')) => continue,
+                Some((_, l)) => break l.trim_start_matches('\u{feff}'),
+            }
+        };
+        let separator = Separator::detect(header_line);
+        let header = separator.split(header_line);
+        let (canonical, column_units): (Vec<_>, Vec<_>) =
+            header.iter().map(|h| canonical_name(h)).unzip();
+        let rows = lines
+            .filter(|(_, l)| !is_skippable(l))
+            .map(|(line, l)| Row {
+                line,
+                fields: separator.split(l),
+            })
+            .collect();
+        Ok(Table {
+            header,
+            canonical,
+            column_units,
+            separator,
+            rows,
+        })
+    }
+
+    /// Index of a column by canonical name, checking its unit suffix against `units`.
+    /// `Ok(None)` when the column is absent.
+    pub fn find(&self, name: &str, units: Units) -> Result<Option<usize>, TableProblem> {
+        let mut found = None;
+        for (i, c) in self.canonical.iter().enumerate() {
+            if c == name {
+                if found.is_some() {
+                    return Err(TableProblem::DuplicateColumn {
+                        column: name.to_string(),
+                    });
+                }
+                found = Some(i);
+            }
+        }
+        if let Some(i) = found {
+            if let Some(u) = self.column_units[i] {
+                if u != units {
+                    return Err(TableProblem::UnitMismatch {
+                        column: self.header[i].clone(),
+                        column_units: u,
+                        sidecar_units: units,
+                    });
+                }
+            }
+        }
+        Ok(found)
+    }
+
+    /// Index of a required column.
+    pub fn require(&self, name: &str, units: Units) -> Result<usize, TableProblem> {
+        self.find(name, units)?
+            .ok_or_else(|| TableProblem::MissingColumn {
+                column: name.to_string(),
+                found: self.header.clone(),
+            })
+    }
+
+    /// The text of a field, or a missing-value error.
+    pub fn text<'a>(&self, row: &'a Row, col: usize) -> Result<&'a str, TableProblem> {
+        match row.fields.get(col) {
+            Some(s) if !s.is_empty() => Ok(s),
+            _ => Err(TableProblem::MissingValue {
+                line: row.line,
+                column: self.canonical[col].clone(),
+            }),
+        }
+    }
+
+    /// The text of an optional field (`None` when empty or absent).
+    pub fn opt_text<'a>(&self, row: &'a Row, col: Option<usize>) -> Option<&'a str> {
+        let s = row.fields.get(col?)?;
+        (!s.is_empty()).then_some(s.as_str())
+    }
+
+    /// A finite number.
+    pub fn number(&self, row: &Row, col: usize) -> Result<f64, TableProblem> {
+        let text = self.text(row, col)?;
+        let parsed = text.parse::<f64>().ok().or_else(|| {
+            if self.separator.allows_decimal_comma() && text.contains(',') && !text.contains('.') {
+                text.replace(',', ".").parse::<f64>().ok()
+            } else {
+                None
+            }
+        });
+        match parsed {
+            None => Err(TableProblem::NotANumber {
+                line: row.line,
+                column: self.canonical[col].clone(),
+                text: text.to_string(),
+            }),
+            Some(v) if !v.is_finite() => Err(TableProblem::NotFinite {
+                line: row.line,
+                column: self.canonical[col].clone(),
+                text: text.to_string(),
+            }),
+            Some(v) => Ok(v),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comments_and_separators() {
+        for (text, sep) in [
+            ("// export\n# v2\n\nid,x\nA,1.5\n", Separator::Comma),
+            ("id;x\nA;1,5\n", Separator::Semicolon),
+            ("id\tx\nA\t1.5\n", Separator::Tab),
+            ("id    x\n  A   1.5  \n", Separator::Spaces),
+        ] {
+            let t = Table::parse(text).unwrap();
+            assert_eq!(t.separator, sep, "{text:?}");
+            let x = t.require("x", Units::Mm).unwrap();
+            assert_eq!(t.number(&t.rows[0], x).unwrap(), 1.5);
+        }
+    }
+
+    #[test]
+    fn line_numbers_count_comments() {
+        let t = Table::parse("# c\nid,x\n\nA,1\n# mid\nB,2\n").unwrap();
+        assert_eq!(
+            t.rows.iter().map(|r| r.line).collect::<Vec<_>>(),
+            vec![4, 6]
+        );
+    }
+
+    #[test]
+    fn header_case_and_units() {
+        let t = Table::parse(" ID , X_MM ,Y [mm], z_in\n").unwrap();
+        assert_eq!(t.require("id", Units::Mm).unwrap(), 0);
+        assert_eq!(t.require("x", Units::Mm).unwrap(), 1);
+        assert_eq!(t.require("y", Units::Mm).unwrap(), 2);
+        let err = t.require("z", Units::Mm).unwrap_err();
+        assert!(err.to_string().contains("`z_in`"), "{err}");
+        assert!(err.to_string().contains("inch"), "{err}");
+    }
+
+    #[test]
+    fn nan_and_garbage() {
+        let t = Table::parse("x\nnan\nabc\n\"\"\n").unwrap();
+        let e = t.number(&t.rows[0], 0).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("`x`"), "{e}");
+        let e = t.number(&t.rows[1], 0).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("not a number"), "{e}");
+        let e = t.number(&t.rows[2], 0).unwrap_err().to_string();
+        assert!(e.contains("line 4") && e.contains("no value"), "{e}");
+    }
+
+    #[test]
+    fn quoted_fields() {
+        assert_eq!(
+            split_quoted(r#""a,b", "c""d" ,e"#, ','),
+            vec!["a,b", "c\"d", "e"]
+        );
+    }
+}

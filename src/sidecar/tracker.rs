@@ -1,0 +1,62 @@
+//! The laser-tracker CSV of the axis grid: one row per commanded point and run.
+
+use super::table::{Table, TableProblem};
+use super::SidecarError;
+use crate::model::{Approach, TrackerPoint, Vec3};
+use crate::units::Units;
+
+/// Reads the rows of a tracker table; `csv` is the path shown in messages.
+pub(super) fn parse(
+    text: &str,
+    csv: &str,
+    units: Units,
+) -> Result<Vec<TrackerPoint>, SidecarError> {
+    let table_err = |problem| SidecarError::Table {
+        csv: csv.to_string(),
+        problem,
+    };
+    let t = Table::parse(text).map_err(table_err)?;
+    let col = |name: &str| t.require(name, units).map_err(table_err);
+    let cols = [
+        col("x")?,
+        col("y")?,
+        col("z")?,
+        col("mx")?,
+        col("my")?,
+        col("mz")?,
+    ];
+    let run = t.find("run", units).map_err(table_err)?;
+    let direction = t.find("direction", units).map_err(table_err)?;
+    if t.rows.is_empty() {
+        return Err(table_err(TableProblem::NoRows));
+    }
+    let mut points = Vec::with_capacity(t.rows.len());
+    for row in &t.rows {
+        let mut v = [0.0; 6];
+        for (k, &c) in cols.iter().enumerate() {
+            v[k] = t.number(row, c).map_err(table_err)?;
+        }
+        let dir = match t.opt_text(row, direction) {
+            None => None,
+            Some("+") => Some(Approach::Positive),
+            Some("-") => Some(Approach::Negative),
+            Some(other) => {
+                return Err(SidecarError::Rows {
+                    csv: csv.to_string(),
+                    line: Some(row.line),
+                    problem: format!(
+                    "column `direction`: `{other}` is not an approach direction; write `+` or `-`"
+                ),
+                })
+            }
+        };
+        points.push(TrackerPoint {
+            commanded: Vec3::new(v[0], v[1], v[2]),
+            measured: Vec3::new(v[3], v[4], v[5]),
+            run: t.opt_text(row, run).map(str::to_string),
+            direction: dir,
+            row: row.line,
+        });
+    }
+    Ok(points)
+}
