@@ -88,5 +88,10 @@ pub enum Outside {
 }
 
 pub mod axis;
+pub mod bilinear;
+pub mod gravity;
 pub mod iso230;
+pub mod plane;
+pub mod solvers;
 pub mod surface;
+pub mod workpiece;
