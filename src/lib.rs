@@ -18,3 +18,5 @@ pub mod rewrite;
 pub mod sidecar;
 pub mod syntax;
 pub mod units;
+pub mod correct;
+pub mod report;

@@ -1,5 +1,7 @@
 //! Argument parsing and the commands.
 
+mod correct;
+
 use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 use holecomp::dialect::Dialect;
 use holecomp::interp;
@@ -23,6 +25,52 @@ enum HolesFormat {
     Json,
 }
 
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum FitFormat {
+    Text,
+    Json,
+}
+
+/// When to colour the diff.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum ColorWhen {
+    /// On a terminal.
+    Auto,
+    /// Always.
+    Always,
+    /// Never.
+    Never,
+}
+
+/// Options of `correct`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CorrectArgs {
+    /// The NC program
+    pub program: PathBuf,
+    /// The measurement sidecar (default: `<PROGRAM without extension>.holecomp.toml`)
+    #[arg(long, value_name = "FILE")]
+    pub sidecar: Option<PathBuf>,
+    /// The corrected program; `-` for standard output (default: `<stem>.corrected.<ext>`)
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// A report to write; the format follows the extension: .diff, .md, .json, .csv
+    /// (repeatable)
+    #[arg(long, value_name = "FILE")]
+    pub report: Vec<PathBuf>,
+    /// Dialect: fanuc, linuxcnc, sinumerik, or a dialect file (default: by extension)
+    #[arg(long, value_name = "NAME|FILE")]
+    pub dialect: Option<String>,
+    /// Correct a program that already carries a holecomp stamp (the stamp is replaced)
+    #[arg(long)]
+    pub force: bool,
+    /// No summary on standard error
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Colour the diff printed to a terminal
+    #[arg(long, value_enum, default_value_t = ColorWhen::Auto)]
+    pub color: ColorWhen,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// List every drill point the interpreter finds: index, line, cycle, absolute X Y Z R
@@ -43,6 +91,24 @@ enum Command {
         /// Dialect: fanuc, linuxcnc, sinumerik, or a dialect file (default: by extension)
         #[arg(long, value_name = "NAME|FILE")]
         dialect: Option<String>,
+    },
+    /// The main job: read PROGRAM and its sidecar, fit the models, write the corrected
+    /// program and the reports
+    Correct(CorrectArgs),
+    /// Fit the models of a sidecar alone and print the fit report
+    Fit {
+        /// The sidecar (`*.holecomp.toml`)
+        sidecar: PathBuf,
+        /// Output format
+        #[arg(long, value_enum, default_value_t = FitFormat::Text)]
+        format: FitFormat,
+        /// Add the grid-length study of the axis tracker grid
+        #[arg(long)]
+        grid_study: bool,
+        /// Largest acceptable mean residual of the grid study, in the sidecar's units
+        /// (default: `[axis] grid_threshold`, else 0.02 mm)
+        #[arg(long, value_name = "LENGTH")]
+        grid_threshold: Option<f64>,
     },
     /// Print shell completions
     Completions {
@@ -79,6 +145,8 @@ pub fn main() -> i32 {
             dialect,
         } => holes(&program, format, dialect.as_deref()),
         Command::Check { program, dialect } => check(&program, dialect.as_deref()),
+        Command::Correct(args) => correct::run(&args),
+        Command::Fit { sidecar, format, grid_study, grid_threshold } => correct::fit(&sidecar, format == FitFormat::Json, grid_study, grid_threshold),
         Command::Completions { shell } => {
             clap_complete::generate(
                 shell,
@@ -121,7 +189,8 @@ pub fn dialect_for(path: &Path, spec: Option<&str>) -> Result<Dialect, Failure> 
     }
 }
 
-fn print_diagnostics(path: &Path, src: &[u8], diags: &[holecomp::syntax::Diagnostic]) {
+/// Prints the diagnostics of a program to standard error.
+pub fn print_diagnostics(path: &Path, src: &[u8], diags: &[holecomp::syntax::Diagnostic]) {
     let text = render::diagnostics(&path.display().to_string(), src, diags, 50);
     eprint!("{text}");
 }

@@ -1,0 +1,326 @@
+//! The main job: combine the fitted models into one correction per drill point, enforce
+//! the limits, and produce the corrected program (patched bytes plus the stamp).
+//!
+//! Order of the models (models.md section 3): the workpiece correction says where the
+//! hole really is (`t = p + ΔS + ΔG`, program coordinates); the axis compensation says
+//! what to command so the machine arrives at `t` (`c + e(c) = t`, machine coordinates,
+//! mapped with the work offset). Each is optional; with neither the program comes out
+//! byte-identical and unstamped. Nothing here touches the file system.
+
+use crate::dialect::{CommentStyle, Dialect};
+use crate::interp::{CycleId, DrillPoint};
+use crate::model::axis::{AxisFit, AxisFlag, AxisOptions};
+use crate::model::workpiece::WorkpieceFit;
+use crate::model::Vec3;
+use crate::rewrite::{self, Patch, Target};
+use crate::sidecar::Sidecar;
+use crate::syntax::{Diagnostic, LineIndex, Severity};
+use crate::units::Units;
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+
+/// The tool version written into stamps and reports.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The fitted models of a sidecar.
+pub struct Models {
+    /// Bilinear + gravity, when `[bilinear]` or `[gravity]` is on.
+    pub workpiece: Option<WorkpieceFit>,
+    /// The axis response surface, when `[axis]` is on.
+    pub axis: Option<AxisFit>,
+}
+
+impl Models {
+    /// Fits every model the sidecar configures.
+    pub fn fit(sidecar: &Sidecar) -> Result<Models, String> {
+        let workpiece = if sidecar.bilinear.is_some() || sidecar.gravity.is_some() {
+            Some(WorkpieceFit::fit(sidecar).map_err(|e| format!("{}: {e}", sidecar.path.display()))?)
+        } else {
+            None
+        };
+        let axis = match &sidecar.axis {
+            Some(a) => {
+                let opts = axis_options(a);
+                Some(AxisFit::fit(&a.tracker, &opts).map_err(|e| format!("{}: [axis]: {e}", a.csv.display()))?)
+            }
+            None => None,
+        };
+        Ok(Models { workpiece, axis })
+    }
+
+    /// Whether any model is on.
+    pub fn any(&self) -> bool {
+        self.workpiece.is_some() || self.axis.is_some()
+    }
+}
+
+/// The axis-fit options of a sidecar's `[axis]` table.
+pub fn axis_options(a: &crate::sidecar::AxisConfig) -> AxisOptions {
+    AxisOptions {
+        order: match a.order {
+            crate::sidecar::AxisOrder::Fixed(n) => crate::model::axis::AxisOrder::Fixed(n),
+            crate::sidecar::AxisOrder::Auto => crate::model::axis::AxisOrder::Auto,
+        },
+        components: a.components,
+        outside: a.outside,
+        grid_threshold: a.grid_threshold,
+    }
+}
+
+/// One corrected hole, in program units.
+#[derive(Clone, Debug, Serialize)]
+pub struct HoleCorrection {
+    /// The drill point as programmed.
+    pub hole: DrillPoint,
+    /// The cycle's name.
+    pub cycle: String,
+    /// Non-gravity part ΔS.
+    pub ds: [f64; 3],
+    /// Gravity part ΔG.
+    pub dg: [f64; 3],
+    /// Axis compensation (command minus target).
+    pub axis: [f64; 3],
+    /// Total correction.
+    pub total: [f64; 3],
+    /// Length of the total correction.
+    pub magnitude: f64,
+    /// Where the corrected program drills it.
+    pub corrected: [f64; 4],
+    /// Anything unusual (outside a model's region).
+    pub flags: Vec<String>,
+}
+
+/// What a correction produced.
+pub struct Corrected {
+    /// The corrected program.
+    pub output: Vec<u8>,
+    /// The patches it was made of (the stamp included).
+    pub patches: Vec<Patch>,
+    /// Every hole and its correction, in program order.
+    pub holes: Vec<HoleCorrection>,
+    /// Warnings from the interpreter and the rewriter.
+    pub warnings: Vec<Diagnostic>,
+    /// sha256 of the program and the sidecar.
+    pub program_sha256: String,
+    /// sha256 of the sidecar.
+    pub sidecar_sha256: String,
+}
+
+/// Why a correction was refused. Every variant's text is a complete message.
+#[derive(Debug, thiserror::Error)]
+pub enum Refusal {
+    /// The program has errors (rendered by the caller, who has the path).
+    #[error("the program has {} error(s)", .0.iter().filter(|d| d.severity == Severity::Error).count())]
+    Program(Vec<Diagnostic>),
+    /// The input already carries a stamp.
+    #[error("line {0}: the program already carries a holecomp stamp, so it was corrected before; correct the original program, or pass --force to correct it again")]
+    Stamped(usize),
+    /// A model could not be fitted.
+    #[error("{0}")]
+    Fit(String),
+    /// Holes a model refuses (outside its region, no convergence).
+    #[error("{} hole(s) cannot be corrected:\n{}", .0.len(), .0.iter().take(20).map(|s| format!("  {s}")).collect::<Vec<_>>().join("\n"))]
+    Holes(Vec<String>),
+    /// Corrections over `[limits] max_correction`.
+    #[error("{count} hole(s) would move more than [limits] max_correction = {limit} {units}; the largest:\n{worst}\ncheck the measurements, or raise the limit if the part really is that far off")]
+    Limit {
+        /// How many.
+        count: usize,
+        /// The limit.
+        limit: f64,
+        /// Its units.
+        units: Units,
+        /// The worst holes, one per line.
+        worst: String,
+    },
+}
+
+/// Hex sha256 of `bytes`.
+pub fn sha256(bytes: &[u8]) -> String {
+    let d = Sha256::digest(bytes);
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Finds an existing holecomp stamp: its 1-based line.
+pub fn find_stamp(src: &[u8]) -> Option<usize> {
+    let needle = b"holecomp ";
+    let mut line = 1;
+    let mut start = 0;
+    for (i, &b) in src.iter().enumerate() {
+        let end_of_line = b == b'\n' || (b == b'\r' && src.get(i + 1) != Some(&b'\n'));
+        if end_of_line || i + 1 == src.len() {
+            let l = &src[start..=i];
+            if l.windows(needle.len()).any(|w| w == needle) && l.windows(15).any(|w| w == b"program-sha256=") {
+                return Some(line);
+            }
+            line += 1;
+            start = i + 1;
+        }
+    }
+    None
+}
+
+/// Where the stamp goes: after the program start line (`%`, and a Fanuc `O` number or a
+/// Sinumerik `;$PATH` line right after it), else at the top.
+pub fn stamp_offset(src: &[u8]) -> usize {
+    let idx = LineIndex::new(src);
+    let line_end = |n: usize| -> Option<usize> {
+        let r = idx.line_range(src, n);
+        if r.start >= src.len() {
+            return None;
+        }
+        let mut e = r.end;
+        if src.get(e) == Some(&b'\r') {
+            e += 1;
+        }
+        if src.get(e) == Some(&b'\n') {
+            e += 1;
+        }
+        Some(e)
+    };
+    let text = |n: usize| -> Vec<u8> {
+        let r = idx.line_range(src, n);
+        src[r].iter().copied().skip_while(|b| *b == b' ' || *b == b'\t').collect()
+    };
+    let first = text(1);
+    if !first.starts_with(b"%") {
+        return 0;
+    }
+    let mut at = line_end(1).unwrap_or(src.len());
+    let second = text(2);
+    if at < src.len() && (second.first().is_some_and(|b| *b == b'O' || *b == b'o' || *b == b':') || second.starts_with(b";$PATH")) {
+        at = line_end(2).unwrap_or(src.len());
+    }
+    at
+}
+
+/// The stamp line, in the dialect's comment syntax, with the file's line end.
+pub fn stamp_line(d: &Dialect, program_sha: &str, sidecar_sha: &str, newline: &str) -> String {
+    let text = format!("holecomp {VERSION} program-sha256={program_sha} sidecar-sha256={sidecar_sha}");
+    let c = match d.comment {
+        CommentStyle::Parens => format!("({text})"),
+        CommentStyle::Semicolon => format!("; {text}"),
+    };
+    format!("{c}{newline}")
+}
+
+fn v3(v: Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Corrects `src` with the fitted `models`. `sidecar` gives units, limits and the work
+/// offset. Refuses, writing nothing, on any program error, model refusal or limit.
+pub fn correct(src: &[u8], d: &Dialect, sidecar: &Sidecar, models: &Models, force: bool) -> Result<Corrected, Refusal> {
+    if !force {
+        if let Some(line) = find_stamp(src) {
+            return Err(Refusal::Stamped(line));
+        }
+    }
+    let su = sidecar.units;
+    let mut holes: Vec<HoleCorrection> = Vec::new();
+    let mut refused: Vec<String> = Vec::new();
+    let offset = sidecar.axis.as_ref().map(|a| a.work_offset).unwrap_or_else(Vec3::zeros);
+    let rw = rewrite::rewrite(src, d, |h| {
+        let to_side = h.units.factor_to(su);
+        let to_prog = su.factor_to(h.units);
+        let p = Vec3::new(h.x, h.y, h.z) * to_side;
+        let mut flags = Vec::new();
+        let (mut ds, mut dg) = (Vec3::zeros(), Vec3::zeros());
+        if let Some(w) = &models.workpiece {
+            match w.correction(p) {
+                Ok(c) => {
+                    ds = c.ds;
+                    dg = c.dg;
+                    flags.extend(c.flags.iter().map(|f| f.to_string()));
+                }
+                Err(e) => refused.push(format!("hole {} (line {}): {e}", h.index, h.line)),
+            }
+        }
+        let t = p + ds + dg;
+        let mut axis = Vec3::zeros();
+        if let Some(a) = &models.axis {
+            let m = t + offset;
+            match a.command_for(m) {
+                Ok((c, flag)) => {
+                    axis = c - m;
+                    match flag {
+                        Some(AxisFlag::Extrapolated { distance }) => flags.push(format!("{distance:.3} outside the tracker box, extrapolated")),
+                        Some(AxisFlag::Clamped { distance }) => flags.push(format!("{distance:.3} outside the tracker box, clamped")),
+                        None => {}
+                    }
+                }
+                Err(e) => refused.push(format!("hole {} (line {}): [axis]: {e}", h.index, h.line)),
+            }
+        }
+        let total = (ds + dg + axis) * to_prog;
+        let target = Target::moved(h, v3(total));
+        let dr = if h.cycle == CycleId::Explicit { h.r } else { target.r };
+        holes.push(HoleCorrection {
+            hole: h.clone(),
+            cycle: h.cycle.name(d),
+            ds: v3(ds * to_prog),
+            dg: v3(dg * to_prog),
+            axis: v3(axis * to_prog),
+            total: v3(total),
+            magnitude: total.norm(),
+            corrected: [target.x, target.y, target.z, dr],
+            flags,
+        });
+        target
+    });
+    if rw.has_errors() {
+        return Err(Refusal::Program(rw.diagnostics));
+    }
+    if !refused.is_empty() {
+        return Err(Refusal::Holes(refused));
+    }
+    // Explicit holes deepened by a later plunge: the listing shows the final depth.
+    let (final_holes, _) = crate::interp::holes(src, d);
+    for (hc, h) in holes.iter_mut().zip(final_holes.iter()) {
+        if hc.hole.z != h.z {
+            hc.corrected[2] += h.z - hc.hole.z;
+            hc.hole = h.clone();
+        }
+    }
+    if let Some(limit) = sidecar.limits.max_correction {
+        let mut over: Vec<&HoleCorrection> = holes.iter().filter(|h| h.magnitude * h.hole.units.factor_to(su) > limit).collect();
+        if !over.is_empty() {
+            over.sort_by(|a, b| b.magnitude.total_cmp(&a.magnitude));
+            let worst = over
+                .iter()
+                .take(5)
+                .map(|h| format!("  hole {} (line {}) at X{:.3} Y{:.3}: {:.3} {}", h.hole.index, h.hole.line, h.hole.x, h.hole.y, h.magnitude * h.hole.units.factor_to(su), su))
+                .collect::<Vec<_>>()
+                .join("\n");
+            return Err(Refusal::Limit { count: over.len(), limit, units: su, worst });
+        }
+    }
+    let program_sha256 = sha256(src);
+    let sidecar_sha256 = sha256(&sidecar.bytes);
+    let mut patches = rw.patches;
+    if models.any() {
+        let nl = rewrite::first_newline(src);
+        let at = match (force, find_stamp(src)) {
+            (true, Some(line)) => {
+                // Re-stamp: replace the old stamp line.
+                let idx = LineIndex::new(src);
+                let r = idx.line_range(src, line);
+                patches.push(Patch { range: r, text: stamp_line(d, &program_sha256, &sidecar_sha256, "") });
+                None
+            }
+            _ => Some(stamp_offset(src)),
+        };
+        if let Some(at) = at {
+            let mut line = stamp_line(d, &program_sha256, &sidecar_sha256, &nl);
+            if at == src.len() && !src.is_empty() && !src.ends_with(b"\n") && !src.ends_with(b"\r") {
+                line = format!("{nl}{}", line.trim_end());
+            }
+            patches.push(Patch { range: at..at, text: line });
+        }
+    } else {
+        patches.clear();
+    }
+    let output = rewrite::apply(src, &patches).map_err(|e| Refusal::Fit(format!("internal error, please report: {e}")))?;
+    let warnings = rw.diagnostics.into_iter().filter(|d| d.severity == Severity::Warning).collect();
+    Ok(Corrected { output, patches, holes, warnings, program_sha256, sidecar_sha256 })
+}

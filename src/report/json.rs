@@ -1,0 +1,64 @@
+//! The machine-readable report: a versioned schema (`schema_version`), stable key
+//! order, every length with its unit named in `units`.
+
+use super::{round6, Report};
+use serde_json::{json, Value};
+
+/// Version of the JSON report's schema (`schemas/report.schema.json`).
+pub const SCHEMA_VERSION: u32 = 1;
+
+fn arr(v: [f64; 3]) -> Value {
+    json!([round6(v[0]), round6(v[1]), round6(v[2])])
+}
+
+/// Renders the JSON report.
+pub fn render(r: &Report<'_>) -> String {
+    let s = r.summary();
+    let holes: Vec<Value> = r
+        .corrected
+        .holes
+        .iter()
+        .map(|h| {
+            json!({
+                "index": h.hole.index,
+                "line": h.hole.line,
+                "cycle": h.cycle,
+                "units": h.hole.units,
+                "nominal": {"x": round6(h.hole.x), "y": round6(h.hole.y), "z": round6(h.hole.z), "r": round6(h.hole.r)},
+                "corrected": {"x": round6(h.corrected[0]), "y": round6(h.corrected[1]), "z": round6(h.corrected[2]), "r": round6(h.corrected[3])},
+                "ds": arr(h.ds),
+                "dg": arr(h.dg),
+                "axis": arr(h.axis),
+                "total": arr(h.total),
+                "magnitude": round6(h.magnitude),
+                "flags": h.flags,
+            })
+        })
+        .collect();
+    let models = json!({
+        "workpiece": r.models.workpiece.as_ref().map(|w| serde_json::to_value(w.report()).unwrap_or(Value::Null)),
+        "axis": r.models.axis.as_ref().map(|a| serde_json::to_value(a.report()).unwrap_or(Value::Null)),
+    });
+    let v = json!({
+        "schema_version": SCHEMA_VERSION,
+        "tool": format!("holecomp {}", crate::correct::VERSION),
+        "program": {"path": r.program, "sha256": r.corrected.program_sha256, "dialect": r.dialect},
+        "output": r.output,
+        "sidecar": {"path": r.sidecar.path.display().to_string(), "sha256": r.corrected.sidecar_sha256, "units": r.sidecar.units},
+        "models_on": r.models_in_words(),
+        "summary": {
+            "holes": s.holes,
+            "corrected": s.corrected,
+            "max_correction": round6(s.max_correction),
+            "mean_correction": round6(s.mean_correction),
+            "flagged": s.flagged,
+            "units": s.units,
+        },
+        "models": models,
+        "holes": holes,
+        "warnings": r.corrected.warnings.iter().map(|d| d.message.clone()).collect::<Vec<_>>(),
+    });
+    let mut out = serde_json::to_string_pretty(&v).unwrap_or_default();
+    out.push('\n');
+    out
+}
