@@ -282,7 +282,12 @@ fn translate(e: toml::de::Error, text: &str, file: &str) -> SidecarError {
     SidecarError::Syntax {
         file: file.to_string(),
         line,
-        message: message.to_lowercase(),
+        message: message
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ")
+            .replace(" expected", ", expected")
+            .to_lowercase(),
     }
 }
 

@@ -1,1 +1,414 @@
+//! Every validation error names its field or CSV line and column.
 
+use std::path::PathBuf;
+
+use super::*;
+use crate::model::Role;
+
+const REFS: &str = "\
+// exported by the vision system
+# units: mm
+id;role;x;y;z;mx;my;mz
+C1;corner;0;0;0;0.1;0;0
+C2;corner;1000;0;0;1000.1;0;0
+C3;corner;1000;500;0;1000.1;500;0
+C4;corner;0;500;0;0.1;500;0
+I1;interior;500;250;0;500.1;249.5;0
+K1;check;300;250;0;300.1;249.7;0
+";
+
+const SIDECAR: &str = r#"units = "mm"
+
+[reference_holes]
+csv = "panel.refs.csv"
+
+[bilinear]
+outside = "clamp"
+
+[gravity]
+span_axis = "x"
+supports = [0.0, 1000.0]
+direction = [0.0, -2.0, 0.0]
+solver = "genetic"
+seed = 9
+
+[limits]
+max_correction = 2.0
+"#;
+
+fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
+    let p = dir.path().join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Loads `sidecar` beside `refs` and returns the error message.
+fn err(sidecar: &str, refs: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    write(&dir, "panel.refs.csv", refs);
+    let p = write(&dir, "panel.holecomp.toml", sidecar);
+    let e = load(&p).expect_err("expected an error").to_string();
+    // A complete user message: lower case start, no trailing period.
+    assert!(!e.ends_with('.'), "{e}");
+    assert!(!e.starts_with(char::is_uppercase), "{e}");
+    e
+}
+
+fn ok(sidecar: &str, refs: &str) -> Sidecar {
+    let dir = tempfile::tempdir().unwrap();
+    write(&dir, "panel.refs.csv", refs);
+    let p = write(&dir, "panel.holecomp.toml", sidecar);
+    load(&p).unwrap()
+}
+
+#[test]
+fn loads_the_full_sidecar() {
+    let s = ok(SIDECAR, REFS);
+    assert_eq!(s.units, Units::Mm);
+    assert_eq!(s.reference_holes.len(), 6);
+    assert_eq!(s.reference_holes[0].row, 4);
+    assert_eq!(s.reference_holes[4].role, Role::Interior);
+    assert_eq!(s.reference_holes[4].measured, Vec3::new(500.1, 249.5, 0.0));
+    assert_eq!(
+        s.bilinear,
+        Some(BilinearConfig {
+            outside: Outside::Clamp
+        })
+    );
+    let g = s.gravity.unwrap();
+    assert_eq!(g.span_axis, 0);
+    assert_eq!(g.direction, Vec3::new(0.0, -1.0, 0.0));
+    assert_eq!(g.solver, SolverKind::Genetic);
+    assert_eq!(g.seed, 9);
+    assert_eq!(s.limits.max_correction, Some(2.0));
+    assert_eq!(s.bytes, SIDECAR.as_bytes());
+}
+
+#[test]
+fn unknown_field_lists_the_known_ones() {
+    let e = err(&SIDECAR.replace("seed = 9", "sed = 9"), REFS);
+    assert!(e.contains("panel.holecomp.toml:14"), "{e}");
+    assert!(e.contains("`gravity.sed`"), "{e}");
+    assert!(e.contains("`seed`") && e.contains("`span_axis`"), "{e}");
+    let e = err(&format!("unit = \"mm\"\n{SIDECAR}"), REFS);
+    assert!(
+        e.contains(":1:") && e.contains("`unit`") && e.contains("`units`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_fields() {
+    let e = err(&SIDECAR.replace("units = \"mm\"", ""), REFS);
+    assert!(e.contains("field `units` is missing"), "{e}");
+    let e = err(&SIDECAR.replace("supports = [0.0, 1000.0]", ""), REFS);
+    assert!(e.contains("`gravity.supports`"), "{e}");
+    let e = err(&SIDECAR.replace("csv = \"panel.refs.csv\"", ""), REFS);
+    assert!(e.contains("`reference_holes.csv`"), "{e}");
+    let e = err(
+        &SIDECAR.replace("solver = \"genetic\"", "solver = \"theory\""),
+        REFS,
+    );
+    assert!(
+        e.contains("`gravity.coefficient`") && e.contains("theory"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_reference_table() {
+    let e = err(
+        &SIDECAR.replace("[reference_holes]\ncsv = \"panel.refs.csv\"\n", ""),
+        REFS,
+    );
+    assert!(
+        e.contains("[reference_holes]") && e.contains("[gravity]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_units_and_values() {
+    let e = err(&SIDECAR.replace("\"mm\"", "\"cm\""), REFS);
+    assert!(
+        e.contains(":1:") && e.contains("`units`") && e.contains("\"cm\""),
+        "{e}"
+    );
+    assert!(e.contains("`mm`") && e.contains("`inch`"), "{e}");
+    let e = err(&SIDECAR.replace("\"clamp\"", "\"wrap\""), REFS);
+    assert!(
+        e.contains("`bilinear.outside`") && e.contains("`refuse`"),
+        "{e}"
+    );
+    let e = err(&SIDECAR.replace("\"genetic\"", "\"newton\""), REFS);
+    assert!(
+        e.contains("`gravity.solver`") && e.contains("`exact`"),
+        "{e}"
+    );
+    let e = err(
+        &SIDECAR.replace("span_axis = \"x\"", "span_axis = \"w\""),
+        REFS,
+    );
+    assert!(
+        e.contains(":10:") && e.contains("`gravity.span_axis`"),
+        "{e}"
+    );
+    let e = err(
+        &SIDECAR.replace("[0.0, -2.0, 0.0]", "[0.0, 0.0, 0.0]"),
+        REFS,
+    );
+    assert!(
+        e.contains(":12:") && e.contains("`gravity.direction`"),
+        "{e}"
+    );
+    let e = err(&SIDECAR.replace("[0.0, 1000.0]", "[0.0]"), REFS);
+    assert!(
+        e.contains("`gravity.supports`") && e.contains("two numbers"),
+        "{e}"
+    );
+    let e = err(&SIDECAR.replace("2.0\n", "-1.0\n"), REFS);
+    assert!(e.contains("`limits.max_correction`"), "{e}");
+}
+
+#[test]
+fn wrong_type() {
+    let e = err(&SIDECAR.replace("seed = 9", "seed = \"nine\""), REFS);
+    assert!(e.contains(":14:") && e.contains("`gravity.seed`"), "{e}");
+    assert!(e.contains("wrong type"), "{e}");
+    let e = err(
+        &SIDECAR.replace("supports = [0.0, 1000.0]", "supports = \"all\""),
+        REFS,
+    );
+    assert!(
+        e.contains("`gravity.supports`") && e.contains("wrong type"),
+        "{e}"
+    );
+}
+
+#[test]
+fn syntax_error_has_a_line() {
+    let e = err(&SIDECAR.replace("seed = 9", "seed = = 9"), REFS);
+    assert!(
+        e.contains("panel.holecomp.toml:14") && e.contains("invalid TOML"),
+        "{e}"
+    );
+}
+
+#[test]
+fn csv_that_does_not_exist() {
+    let e = err(&SIDECAR.replace("panel.refs.csv", "data/missing.csv"), REFS);
+    assert!(
+        e.contains("reference_holes.csv = \"data/missing.csv\""),
+        "{e}"
+    );
+    assert!(e.contains("data/missing.csv`: no such file"), "{e}");
+    assert!(e.contains("relative to the sidecar"), "{e}");
+}
+
+#[test]
+fn csv_shown_relative_to_the_sidecar_as_given() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("job")).unwrap();
+    write(&dir, "job/panel.holecomp.toml", SIDECAR);
+    write(
+        &dir,
+        "job/panel.refs.csv",
+        &REFS.replace("500.1;249.5", "nan;249.5"),
+    );
+    // Relative sidecar path, as a user types it: run from the temporary folder.
+    let rel = PathBuf::from("job/panel.holecomp.toml");
+    let text = std::fs::read_to_string(dir.path().join(&rel)).unwrap();
+    let e = parse_in(dir.path(), &text, &rel);
+    assert!(
+        e.starts_with("job/panel.refs.csv: line 8: column `mx`"),
+        "{e}"
+    );
+    assert!(e.contains("not a finite number"), "{e}");
+}
+
+/// Parses with relative paths resolved from `cwd`, without changing the process's
+/// working directory (tests run in parallel).
+fn parse_in(cwd: &Path, text: &str, rel: &Path) -> String {
+    // Resolve the CSV through an absolute sidecar path, then show it as the user would
+    // see it: the message for the relative path must be the same modulo the prefix.
+    let abs = cwd.join(rel);
+    let e = parse(text, &abs).unwrap_err().to_string();
+    let prefix = format!("{}/", cwd.display());
+    e.replace(&prefix, "")
+}
+
+#[test]
+fn nan_and_garbage_in_the_csv() {
+    let e = err(SIDECAR, &REFS.replace("249.7", "inf"));
+    assert!(e.contains("panel.refs.csv: line 9: column `my`"), "{e}");
+    let e = err(SIDECAR, &REFS.replace("249.7", "2x"));
+    assert!(
+        e.contains("line 9: column `my`: `2x` is not a number"),
+        "{e}"
+    );
+    let e = err(
+        SIDECAR,
+        &REFS.replace("K1;check;300;250;0;300.1;249.7;0", "K1;check;300;250"),
+    );
+    assert!(e.contains("line 9: column `z` has no value"), "{e}");
+}
+
+#[test]
+fn duplicate_ids_name_both_rows() {
+    let e = err(SIDECAR, &REFS.replace("K1;", "I1;"));
+    assert!(
+        e.contains("panel.refs.csv:9") && e.contains("first on line 8"),
+        "{e}"
+    );
+    assert!(e.contains("`I1`") && e.contains("column `id`"), "{e}");
+}
+
+#[test]
+fn unknown_role_lists_the_roles() {
+    let e = err(SIDECAR, &REFS.replace(";check;", ";spare;"));
+    assert!(
+        e.contains("panel.refs.csv:9") && e.contains("column `role`"),
+        "{e}"
+    );
+    assert!(
+        e.contains("`spare`") && e.contains("`corner`, `interior`, `check`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_column() {
+    let e = err(
+        SIDECAR,
+        &REFS.replace("id;role;x;y;z;mx;my;mz", "id;role;x;y;z;mx;my"),
+    );
+    assert!(e.contains("column `mz` is missing"), "{e}");
+}
+
+#[test]
+fn unit_suffix_contradicting_the_sidecar() {
+    let e = err(SIDECAR, &REFS.replace("id;role;x;", "id;role;x_in;"));
+    assert!(
+        e.contains("column `x_in` is in inch") && e.contains("units = \"mm\""),
+        "{e}"
+    );
+    // A matching suffix and extra columns are fine; so are commas and tabs.
+    let s = ok(
+        SIDECAR,
+        &REFS
+            .replace("id;role;x;", "ID;Role;X_mm;")
+            .replace("mz\n", "mz;note\n")
+            .replace(';', "\t"),
+    );
+    assert_eq!(s.reference_holes.len(), 6);
+}
+
+#[test]
+fn fewer_than_four_corners() {
+    let e = err(SIDECAR, &REFS.replace("C4;corner", "C4;check"));
+    assert!(
+        e.contains("3 corner holes found") && e.contains("`C1` on line 4"),
+        "{e}"
+    );
+}
+
+#[test]
+fn degenerate_corners() {
+    let collinear = REFS
+        .replace(
+            "C3;corner;1000;500;0;1000.1;500",
+            "C3;corner;2000;0;0;2000.1;0",
+        )
+        .replace("C4;corner;0;500;0;0.1;500", "C4;corner;3000;0;0;3000.1;0");
+    let e = err(
+        &SIDECAR.replace("[0.0, 1000.0]", "[0.0, 3000.0]"),
+        &collinear,
+    );
+    assert!(
+        e.contains("degenerate") && e.contains("`C1` (line 4)"),
+        "{e}"
+    );
+    let dart = REFS.replace(
+        "C3;corner;1000;500;0;1000.1;500",
+        "C3;corner;200;100;0;200.1;100",
+    );
+    let e = err(SIDECAR, &dart);
+    assert!(
+        e.contains("convex") && e.contains("`C3` (line 6) points inward"),
+        "{e}"
+    );
+}
+
+#[test]
+fn interior_holes_outside_the_supports() {
+    let e = err(&SIDECAR.replace("[0.0, 1000.0]", "[0.0, 400.0]"), REFS);
+    assert!(
+        e.contains("panel.refs.csv:8") && e.contains("column `x`"),
+        "{e}"
+    );
+    assert!(
+        e.contains("interior hole `I1`") && e.contains("outside the supports"),
+        "{e}"
+    );
+}
+
+#[test]
+fn no_interior_holes() {
+    let e = err(SIDECAR, &REFS.replace(";interior;", ";check;"));
+    assert!(
+        e.contains("no interior holes") && e.contains("column `role`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn axis_table_and_tracker_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let tracker = "x y z mx my mz run direction\n0 0 0 0.01 0 0 1 +\n10 0 0 10.02 0 0 1 -\n";
+    write(&dir, "tracker.csv", tracker);
+    let side =
+        "units = \"mm\"\n[axis]\ncsv = \"tracker.csv\"\norder = \"auto\"\ncomponents = [\"x\"]\n";
+    let p = write(&dir, "a.holecomp.toml", side);
+    let s = load(&p).unwrap();
+    let a = s.axis.unwrap();
+    assert_eq!(a.order, AxisOrder::Auto);
+    assert_eq!(a.components, [true, false, false]);
+    assert_eq!(a.tracker.len(), 2);
+    assert_eq!(
+        a.tracker[1].direction,
+        Some(crate::model::Approach::Negative)
+    );
+    assert_eq!(a.tracker[0].run.as_deref(), Some("1"));
+    assert!((a.grid_threshold - 0.02).abs() < 1e-15);
+    assert!(s.reference_holes.is_empty());
+
+    let p = write(&dir, "b.holecomp.toml", &side.replace("\"auto\"", "5"));
+    let e = load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains(":4:") && e.contains("`axis.order`") && e.contains("1 to 4"),
+        "{e}"
+    );
+
+    write(&dir, "tracker.csv", &tracker.replace("1 -", "1 down"));
+    let p = write(&dir, "c.holecomp.toml", side);
+    let e = load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("tracker.csv:3") && e.contains("column `direction`"),
+        "{e}"
+    );
+
+    write(&dir, "tracker.csv", &tracker.replace("10.02", "NaN"));
+    let e = load(&p).unwrap_err().to_string();
+    assert!(e.contains("line 3: column `mx`"), "{e}");
+}
+
+#[test]
+fn unreadable_sidecar() {
+    let e = load(Path::new("/nonexistent/x.holecomp.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("cannot read sidecar `/nonexistent/x.holecomp.toml`"),
+        "{e}"
+    );
+}

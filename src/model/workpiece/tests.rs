@@ -1,1 +1,191 @@
+use super::*;
+use crate::model::gravity::f;
+use crate::sidecar::{BilinearConfig, Limits};
 
+const L: f64 = 7000.0;
+const A: f64 = 2.5e-15;
+
+/// A 7 m × 1 m vertical face, corners at x = 50 / 6950 (so they sag a little).
+fn holes(truth: impl Fn(Vec3) -> Vec3) -> Vec<ReferenceHole> {
+    let mut v = Vec::new();
+    let mut add = |id: &str, role, x: f64, y: f64| {
+        let p = Vec3::new(x, y, 0.0);
+        v.push(ReferenceHole {
+            id: id.to_string(),
+            role,
+            nominal: p,
+            measured: p + truth(p),
+            row: v.len() + 2,
+        });
+    };
+    for (i, (x, y)) in [(50.0, 50.0), (6950.0, 50.0), (6950.0, 950.0), (50.0, 950.0)]
+        .into_iter()
+        .enumerate()
+    {
+        add(&format!("C{i}"), Role::Corner, x, y);
+    }
+    for (i, x) in [700.0, 1750.0, 2800.0, 3500.0, 4200.0, 5250.0, 6300.0]
+        .into_iter()
+        .enumerate()
+    {
+        add(
+            &format!("I{i}"),
+            Role::Interior,
+            x,
+            if i % 2 == 0 { 300.0 } else { 700.0 },
+        );
+    }
+    for (i, x) in [1200.0, 3100.0, 5800.0].into_iter().enumerate() {
+        add(&format!("K{i}"), Role::Check, x, 500.0);
+    }
+    v
+}
+
+fn sidecar(holes: Vec<ReferenceHole>, solver: SolverKind, coefficient: Option<f64>) -> Sidecar {
+    Sidecar {
+        path: "t.holecomp.toml".into(),
+        bytes: Vec::new(),
+        units: Units::Mm,
+        reference_holes: holes,
+        reference_csv: None,
+        bilinear: Some(BilinearConfig {
+            outside: Outside::Refuse,
+        }),
+        gravity: Some(GravityConfig {
+            span_axis: 0,
+            supports: [0.0, L],
+            direction: Vec3::new(0.0, -1.0, 0.0),
+            solver,
+            coefficient,
+            seed: 1,
+            population: 64,
+            generations: 120,
+            outside: Outside::Refuse,
+        }),
+        axis: None,
+        limits: Limits::default(),
+    }
+}
+
+/// Rigid error + linear twist + sag: exactly representable by the model.
+fn truth(p: Vec3) -> Vec3 {
+    let rigid = Vec3::new(0.3, -0.2, 0.5) + Vec3::new(-2e-4 * p.y, 2e-4 * p.x, 0.0);
+    let phi = 3e-4 * p.x / L;
+    let twist = Vec3::new(0.0, 500.0 * phi, (p.y - 500.0) * phi);
+    rigid + twist + Vec3::new(0.0, -A * f(p.x, L), 0.0)
+}
+
+#[test]
+fn zero_measured_error_gives_exactly_zero_correction() {
+    for solver in [
+        SolverKind::Average,
+        SolverKind::LeastSquares,
+        SolverKind::Genetic,
+        SolverKind::Exact,
+    ] {
+        let fit = WorkpieceFit::fit(&sidecar(holes(|_| Vec3::zeros()), solver, Some(A))).unwrap();
+        for x in (100..=6900).step_by(100) {
+            for y in [150.0, 350.0, 550.0, 750.0, 900.0] {
+                let c = fit.correction(Vec3::new(x as f64, y, 0.0)).unwrap();
+                assert_eq!(c.total(), Vec3::zeros(), "{solver} at {x}, {y}");
+                assert!(c.flags.is_empty());
+            }
+        }
+    }
+}
+
+#[test]
+fn representable_truth_is_recovered() {
+    let fit = WorkpieceFit::fit(&sidecar(holes(truth), SolverKind::Exact, None)).unwrap();
+    let a = fit.coefficient(SolverKind::Exact).unwrap();
+    assert!(((a - A) / A).abs() < 1e-9, "{a}");
+    let g = fit.coefficient(SolverKind::Genetic).unwrap();
+    assert!(((g - a) / a).abs() < 1e-3, "genetic {g} vs exact {a}");
+    // Everywhere inside the corners the prediction is the truth, up to the sag
+    // direction's tilt: it lies in the plane of the *measured* holes (tilted ~1e-4 rad
+    // by the twist and rigid error) while this truth sags along -y exactly.
+    for x in (100..=6900).step_by(300) {
+        for y in [60.0, 350.0, 940.0] {
+            let p = Vec3::new(x as f64, y, 0.0);
+            let c = fit.correction(p).unwrap();
+            assert!(
+                (c.total() - truth(p)).norm() < 1e-3,
+                "{p:?}: {:?}",
+                c.total() - truth(p)
+            );
+        }
+    }
+    let r = fit.report();
+    let gr = r.gravity.as_ref().unwrap();
+    let ex = gr
+        .solvers
+        .iter()
+        .find(|s| s.solver == SolverKind::Exact)
+        .unwrap();
+    assert!(ex.check.max < 1e-3 && ex.interior.max < 1e-3);
+    assert!(gr.corner_sag_fraction > 0.0 && gr.corner_sag_fraction < 0.05);
+    assert!((gr.sag.unit - Vec3::new(0.0, -1.0, 0.0)).norm() < 1e-3);
+    // No theory solver without a coefficient; all four others side by side.
+    assert_eq!(gr.solvers.len(), 4);
+}
+
+#[test]
+fn gravity_only_applies_the_full_sag() {
+    let mut s = sidecar(holes(truth), SolverKind::Exact, None);
+    s.bilinear = None;
+    let fit = WorkpieceFit::fit(&s).unwrap();
+    let p = Vec3::new(3500.0, 500.0, 0.0);
+    let c = fit.correction(p).unwrap();
+    assert_eq!(c.ds, Vec3::zeros());
+    assert!((c.dg.y + A * f(3500.0, L)).abs() < 1e-6, "{:?}", c.dg);
+    assert!(c.dg.x.abs() < 1e-3 && c.dg.z.abs() < 1e-3, "{:?}", c.dg);
+}
+
+#[test]
+fn outside_points_follow_the_policies() {
+    let mut s = sidecar(holes(truth), SolverKind::Exact, None);
+    let fit = WorkpieceFit::fit(&s).unwrap();
+    let p = Vec3::new(20.0, 500.0, 0.0);
+    let e = fit.correction(p).unwrap_err().to_string();
+    assert!(
+        e.contains("outside the corner lattice") && e.contains("extrapolate"),
+        "{e}"
+    );
+    s.bilinear = Some(BilinearConfig {
+        outside: Outside::Clamp,
+    });
+    let fit = WorkpieceFit::fit(&s).unwrap();
+    let c = fit.correction(p).unwrap();
+    assert!(
+        matches!(c.flags[..], [PointFlag::LatticeClamped { distance }] if (distance - 30.0).abs() < 1e-9)
+    );
+    let e = fit
+        .correction(Vec3::new(-10.0, 500.0, 0.0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("beyond the supports"), "{e}");
+}
+
+#[test]
+fn theory_and_report_text() {
+    let fit = WorkpieceFit::fit(&sidecar(holes(truth), SolverKind::Theory, Some(2.0 * A))).unwrap();
+    assert_eq!(fit.coefficient(SolverKind::Theory), Some(2.0 * A));
+    let r = fit.report();
+    let g = r.gravity.as_ref().unwrap();
+    assert_eq!(g.solvers.len(), 5);
+    assert_eq!(g.genetic.bracket, [0.0, 4.0 * A]);
+    let text = fit.render_text();
+    for needle in [
+        "lengths in mm",
+        "2 × 2 corner lattice in the xy plane",
+        "theory *",
+        "least squares with intercept",
+        "1/mm³",
+        "keeps 100.00% of gravity",
+    ] {
+        assert!(text.contains(needle), "{needle} not in\n{text}");
+    }
+    // The report serialises.
+    let json = serde_json::to_string(r).unwrap();
+    assert!(json.contains("\"chosen\":\"theory\""), "{json}");
+}
