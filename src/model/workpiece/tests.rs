@@ -189,3 +189,26 @@ fn theory_and_report_text() {
     let json = serde_json::to_string(r).unwrap();
     assert!(json.contains("\"chosen\":\"theory\""), "{json}");
 }
+
+#[test]
+fn launch_container_sample_fits() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("samples/launch-container/launch-container.holecomp.toml");
+    let s = crate::sidecar::load(&path).unwrap();
+    let fit = WorkpieceFit::fit(&s).unwrap();
+    println!("{}", fit.render_text());
+    let g = fit.report().gravity.as_ref().unwrap();
+    let exact = g
+        .solvers
+        .iter()
+        .find(|r| r.solver == SolverKind::Exact)
+        .unwrap();
+    // Generated with a = 2.5e-15 and 0.035 mm noise.
+    assert!((exact.a / 2.5e-15 - 1.0).abs() < 0.05, "{}", exact.a);
+    assert!(exact.check.mean < 0.1, "{:?}", exact.check);
+    let worst = (1..=69)
+        .flat_map(|i| [150.0, 350.0, 550.0, 750.0].map(|y| Vec3::new(100.0 * i as f64, y, 0.0)))
+        .map(|p| fit.correction(p).unwrap().total().norm())
+        .fold(0.0, f64::max);
+    assert!(worst < s.limits.max_correction.unwrap(), "{worst}");
+}
