@@ -34,14 +34,20 @@ impl Models {
     /// Fits every model the sidecar configures.
     pub fn fit(sidecar: &Sidecar) -> Result<Models, String> {
         let workpiece = if sidecar.bilinear.is_some() || sidecar.gravity.is_some() {
-            Some(WorkpieceFit::fit(sidecar).map_err(|e| format!("{}: {e}", sidecar.path.display()))?)
+            Some(
+                WorkpieceFit::fit(sidecar)
+                    .map_err(|e| format!("{}: {e}", sidecar.path.display()))?,
+            )
         } else {
             None
         };
         let axis = match &sidecar.axis {
             Some(a) => {
                 let opts = axis_options(a);
-                Some(AxisFit::fit(&a.tracker, &opts).map_err(|e| format!("{}: [axis]: {e}", a.csv.display()))?)
+                Some(
+                    AxisFit::fit(&a.tracker, &opts)
+                        .map_err(|e| format!("{}: [axis]: {e}", a.csv.display()))?,
+                )
             }
             None => None,
         };
@@ -150,7 +156,9 @@ pub fn find_stamp(src: &[u8]) -> Option<usize> {
         let end_of_line = b == b'\n' || (b == b'\r' && src.get(i + 1) != Some(&b'\n'));
         if end_of_line || i + 1 == src.len() {
             let l = &src[start..=i];
-            if l.windows(needle.len()).any(|w| w == needle) && l.windows(15).any(|w| w == b"program-sha256=") {
+            if l.windows(needle.len()).any(|w| w == needle)
+                && l.windows(15).any(|w| w == b"program-sha256=")
+            {
                 return Some(line);
             }
             line += 1;
@@ -180,7 +188,11 @@ pub fn stamp_offset(src: &[u8]) -> usize {
     };
     let text = |n: usize| -> Vec<u8> {
         let r = idx.line_range(src, n);
-        src[r].iter().copied().skip_while(|b| *b == b' ' || *b == b'\t').collect()
+        src[r]
+            .iter()
+            .copied()
+            .skip_while(|b| *b == b' ' || *b == b'\t')
+            .collect()
     };
     let first = text(1);
     if !first.starts_with(b"%") {
@@ -188,7 +200,12 @@ pub fn stamp_offset(src: &[u8]) -> usize {
     }
     let mut at = line_end(1).unwrap_or(src.len());
     let second = text(2);
-    if at < src.len() && (second.first().is_some_and(|b| *b == b'O' || *b == b'o' || *b == b':') || second.starts_with(b";$PATH")) {
+    if at < src.len()
+        && (second
+            .first()
+            .is_some_and(|b| *b == b'O' || *b == b'o' || *b == b':')
+            || second.starts_with(b";$PATH"))
+    {
         at = line_end(2).unwrap_or(src.len());
     }
     at
@@ -196,7 +213,8 @@ pub fn stamp_offset(src: &[u8]) -> usize {
 
 /// The stamp line, in the dialect's comment syntax, with the file's line end.
 pub fn stamp_line(d: &Dialect, program_sha: &str, sidecar_sha: &str, newline: &str) -> String {
-    let text = format!("holecomp {VERSION} program-sha256={program_sha} sidecar-sha256={sidecar_sha}");
+    let text =
+        format!("holecomp {VERSION} program-sha256={program_sha} sidecar-sha256={sidecar_sha}");
     let c = match d.comment {
         CommentStyle::Parens => format!("({text})"),
         CommentStyle::Semicolon => format!("; {text}"),
@@ -210,7 +228,13 @@ fn v3(v: Vec3) -> [f64; 3] {
 
 /// Corrects `src` with the fitted `models`. `sidecar` gives units, limits and the work
 /// offset. Refuses, writing nothing, on any program error, model refusal or limit.
-pub fn correct(src: &[u8], d: &Dialect, sidecar: &Sidecar, models: &Models, force: bool) -> Result<Corrected, Refusal> {
+pub fn correct(
+    src: &[u8],
+    d: &Dialect,
+    sidecar: &Sidecar,
+    models: &Models,
+    force: bool,
+) -> Result<Corrected, Refusal> {
     if !force {
         if let Some(line) = find_stamp(src) {
             return Err(Refusal::Stamped(line));
@@ -219,7 +243,11 @@ pub fn correct(src: &[u8], d: &Dialect, sidecar: &Sidecar, models: &Models, forc
     let su = sidecar.units;
     let mut holes: Vec<HoleCorrection> = Vec::new();
     let mut refused: Vec<String> = Vec::new();
-    let offset = sidecar.axis.as_ref().map(|a| a.work_offset).unwrap_or_else(Vec3::zeros);
+    let offset = sidecar
+        .axis
+        .as_ref()
+        .map(|a| a.work_offset)
+        .unwrap_or_else(Vec3::zeros);
     let rw = rewrite::rewrite(src, d, |h| {
         let to_side = h.units.factor_to(su);
         let to_prog = su.factor_to(h.units);
@@ -244,8 +272,12 @@ pub fn correct(src: &[u8], d: &Dialect, sidecar: &Sidecar, models: &Models, forc
                 Ok((c, flag)) => {
                     axis = c - m;
                     match flag {
-                        Some(AxisFlag::Extrapolated { distance }) => flags.push(format!("{distance:.3} outside the tracker box, extrapolated")),
-                        Some(AxisFlag::Clamped { distance }) => flags.push(format!("{distance:.3} outside the tracker box, clamped")),
+                        Some(AxisFlag::Extrapolated { distance }) => flags.push(format!(
+                            "{distance:.3} outside the tracker box, extrapolated"
+                        )),
+                        Some(AxisFlag::Clamped { distance }) => {
+                            flags.push(format!("{distance:.3} outside the tracker box, clamped"))
+                        }
                         None => {}
                     }
                 }
@@ -254,7 +286,11 @@ pub fn correct(src: &[u8], d: &Dialect, sidecar: &Sidecar, models: &Models, forc
         }
         let total = (ds + dg + axis) * to_prog;
         let target = Target::moved(h, v3(total));
-        let dr = if h.cycle == CycleId::Explicit { h.r } else { target.r };
+        let dr = if h.cycle == CycleId::Explicit {
+            h.r
+        } else {
+            target.r
+        };
         holes.push(HoleCorrection {
             hole: h.clone(),
             cycle: h.cycle.name(d),
@@ -283,16 +319,34 @@ pub fn correct(src: &[u8], d: &Dialect, sidecar: &Sidecar, models: &Models, forc
         }
     }
     if let Some(limit) = sidecar.limits.max_correction {
-        let mut over: Vec<&HoleCorrection> = holes.iter().filter(|h| h.magnitude * h.hole.units.factor_to(su) > limit).collect();
+        let mut over: Vec<&HoleCorrection> = holes
+            .iter()
+            .filter(|h| h.magnitude * h.hole.units.factor_to(su) > limit)
+            .collect();
         if !over.is_empty() {
             over.sort_by(|a, b| b.magnitude.total_cmp(&a.magnitude));
             let worst = over
                 .iter()
                 .take(5)
-                .map(|h| format!("  hole {} (line {}) at X{:.3} Y{:.3}: {:.3} {}", h.hole.index, h.hole.line, h.hole.x, h.hole.y, h.magnitude * h.hole.units.factor_to(su), su))
+                .map(|h| {
+                    format!(
+                        "  hole {} (line {}) at X{:.3} Y{:.3}: {:.3} {}",
+                        h.hole.index,
+                        h.hole.line,
+                        h.hole.x,
+                        h.hole.y,
+                        h.magnitude * h.hole.units.factor_to(su),
+                        su
+                    )
+                })
                 .collect::<Vec<_>>()
                 .join("\n");
-            return Err(Refusal::Limit { count: over.len(), limit, units: su, worst });
+            return Err(Refusal::Limit {
+                count: over.len(),
+                limit,
+                units: su,
+                worst,
+            });
         }
     }
     let program_sha256 = sha256(src);
@@ -305,22 +359,41 @@ pub fn correct(src: &[u8], d: &Dialect, sidecar: &Sidecar, models: &Models, forc
                 // Re-stamp: replace the old stamp line.
                 let idx = LineIndex::new(src);
                 let r = idx.line_range(src, line);
-                patches.push(Patch { range: r, text: stamp_line(d, &program_sha256, &sidecar_sha256, "") });
+                patches.push(Patch {
+                    range: r,
+                    text: stamp_line(d, &program_sha256, &sidecar_sha256, ""),
+                });
                 None
             }
             _ => Some(stamp_offset(src)),
         };
         if let Some(at) = at {
             let mut line = stamp_line(d, &program_sha256, &sidecar_sha256, &nl);
-            if at == src.len() && !src.is_empty() && !src.ends_with(b"\n") && !src.ends_with(b"\r") {
+            if at == src.len() && !src.is_empty() && !src.ends_with(b"\n") && !src.ends_with(b"\r")
+            {
                 line = format!("{nl}{}", line.trim_end());
             }
-            patches.push(Patch { range: at..at, text: line });
+            patches.push(Patch {
+                range: at..at,
+                text: line,
+            });
         }
     } else {
         patches.clear();
     }
-    let output = rewrite::apply(src, &patches).map_err(|e| Refusal::Fit(format!("internal error, please report: {e}")))?;
-    let warnings = rw.diagnostics.into_iter().filter(|d| d.severity == Severity::Warning).collect();
-    Ok(Corrected { output, patches, holes, warnings, program_sha256, sidecar_sha256 })
+    let output = rewrite::apply(src, &patches)
+        .map_err(|e| Refusal::Fit(format!("internal error, please report: {e}")))?;
+    let warnings = rw
+        .diagnostics
+        .into_iter()
+        .filter(|d| d.severity == Severity::Warning)
+        .collect();
+    Ok(Corrected {
+        output,
+        patches,
+        holes,
+        warnings,
+        program_sha256,
+        sidecar_sha256,
+    })
 }

@@ -9,14 +9,14 @@
 // hide that the index is the axis.
 #![allow(clippy::needless_range_loop)]
 
+pub mod correct;
 pub mod dialect;
 pub mod interp;
 pub mod listing;
 pub mod model;
 pub mod render;
+pub mod report;
 pub mod rewrite;
 pub mod sidecar;
 pub mod syntax;
 pub mod units;
-pub mod correct;
-pub mod report;

@@ -14,7 +14,10 @@ pub fn default_sidecar(program: &Path) -> PathBuf {
 
 /// `<stem>.corrected.<ext>` beside the program.
 pub fn default_output(program: &Path) -> PathBuf {
-    let stem = program.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = program
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let name = match program.extension() {
         Some(e) => format!("{stem}.corrected.{}", e.to_string_lossy()),
         None => format!("{stem}.corrected"),
@@ -50,10 +53,20 @@ impl Staged {
         let mut tmp = tempfile::Builder::new()
             .prefix(".holecomp-")
             .tempfile_in(&dir)
-            .map_err(|e| Failure(format!("cannot write {}: {e} (nothing was written)", path.display())))?;
+            .map_err(|e| {
+                Failure(format!(
+                    "cannot write {}: {e} (nothing was written)",
+                    path.display()
+                ))
+            })?;
         tmp.write_all(bytes)
             .and_then(|_| tmp.as_file().sync_all())
-            .map_err(|e| Failure(format!("cannot write {}: {e} (nothing was written)", path.display())))?;
+            .map_err(|e| {
+                Failure(format!(
+                    "cannot write {}: {e} (nothing was written)",
+                    path.display()
+                ))
+            })?;
         self.files.push((tmp, path.to_path_buf()));
         Ok(())
     }
@@ -61,7 +74,8 @@ impl Staged {
     /// Renames every staged file into place.
     pub fn commit(self) -> Result<(), Failure> {
         for (tmp, path) in self.files {
-            tmp.persist(&path).map_err(|e| Failure(format!("cannot write {}: {}", path.display(), e.error)))?;
+            tmp.persist(&path)
+                .map_err(|e| Failure(format!("cannot write {}: {}", path.display(), e.error)))?;
         }
         Ok(())
     }
@@ -78,6 +92,7 @@ pub struct Planned {
     /// The summary line(s) for standard error.
     pub summary: String,
     /// A short JSON value for batch mode.
+    #[allow(dead_code)] // read by `batch`
     pub json: serde_json::Value,
 }
 
@@ -86,7 +101,10 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
     let path = &args.program;
     let src = read_program(path)?;
     let d = dialect_for(path, args.dialect.as_deref())?;
-    let sidecar_path = args.sidecar.clone().unwrap_or_else(|| default_sidecar(path));
+    let sidecar_path = args
+        .sidecar
+        .clone()
+        .unwrap_or_else(|| default_sidecar(path));
     if !sidecar_path.exists() {
         return Err(Failure(format!(
             "{}: no sidecar at {}: write one (see the README), or name it with --sidecar",
@@ -100,9 +118,17 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
         Ok(c) => c,
         Err(Refusal::Program(diags)) => {
             print_diagnostics(path, &src, &diags);
-            return Err(Failure(format!("{}: the program was refused; nothing was written", path.display())));
+            return Err(Failure(format!(
+                "{}: the program was refused; nothing was written",
+                path.display()
+            )));
         }
-        Err(e) => return Err(Failure(format!("{}: {e}\nnothing was written", path.display()))),
+        Err(e) => {
+            return Err(Failure(format!(
+                "{}: {e}\nnothing was written",
+                path.display()
+            )))
+        }
     };
     let output = match &args.output {
         Some(p) if p.as_os_str() == "-" => None,
@@ -114,10 +140,15 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
     };
     if let Some(o) = &output {
         if same_file(o, path) {
-            return Err(Failure(format!("{}: the output would overwrite the input program; choose another -o", o.display())));
+            return Err(Failure(format!(
+                "{}: the output would overwrite the input program; choose another -o",
+                o.display()
+            )));
         }
     }
-    let out_name = output.as_ref().map_or("-".to_string(), |p| p.display().to_string());
+    let out_name = output
+        .as_ref()
+        .map_or("-".to_string(), |p| p.display().to_string());
     let report = Report {
         program: path.display().to_string(),
         output: out_name.clone(),
@@ -130,9 +161,15 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
     let mut reports = Vec::new();
     for r in &args.report {
         if same_file(r, path) {
-            return Err(Failure(format!("{}: a report would overwrite the input program", r.display())));
+            return Err(Failure(format!(
+                "{}: a report would overwrite the input program",
+                r.display()
+            )));
         }
-        reports.push((r.clone(), report.render_for(r, Color::Never).map_err(Failure)?));
+        reports.push((
+            r.clone(),
+            report.render_for(r, Color::Never).map_err(Failure)?,
+        ));
     }
     let s = report.summary();
     let mut summary = format!(
@@ -147,7 +184,10 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
         u = s.units
     );
     if s.holes == 0 {
-        summary = format!("{}: no drill points found; the output is the input\n", path.display());
+        summary = format!(
+            "{}: no drill points found; the output is the input\n",
+            path.display()
+        );
     }
     for w in &corrected.warnings {
         summary.push_str(&format!("  warning: {}\n", w.message));
@@ -169,7 +209,13 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
         "units": s.units,
     });
     let _ = args.color;
-    Ok(Planned { output, program: corrected.output, reports, summary, json })
+    Ok(Planned {
+        output,
+        program: corrected.output,
+        reports,
+        summary,
+        json,
+    })
 }
 
 /// Writes a plan atomically.
@@ -186,7 +232,9 @@ pub fn write(p: &Planned) -> Result<(), Failure> {
         let mut out = std::io::stdout().lock();
         if let Err(e) = out.write_all(&p.program) {
             if e.kind() != std::io::ErrorKind::BrokenPipe {
-                return Err(Failure(format!("cannot write the corrected program to standard output: {e}")));
+                return Err(Failure(format!(
+                    "cannot write the corrected program to standard output: {e}"
+                )));
             }
         }
     }
@@ -210,16 +258,29 @@ pub fn run(args: &CorrectArgs) -> Result<i32, Failure> {
 }
 
 /// `holecomp fit`.
-pub fn fit(path: &Path, json: bool, grid_study: bool, threshold: Option<f64>) -> Result<i32, Failure> {
+pub fn fit(
+    path: &Path,
+    json: bool,
+    grid_study: bool,
+    threshold: Option<f64>,
+) -> Result<i32, Failure> {
     let side = sidecar::load(path)?;
     let models = Models::fit(&side).map_err(Failure)?;
     let study = match (&side.axis, grid_study) {
         (Some(a), true) => {
             let opts = job::axis_options(a);
             let t = threshold.unwrap_or(a.grid_threshold);
-            Some(holecomp::model::axis::grid_study(&a.tracker, &opts, t).map_err(|e| Failure(format!("{}: [axis]: {e}", a.csv.display())))?)
+            Some(
+                holecomp::model::axis::grid_study(&a.tracker, &opts, t)
+                    .map_err(|e| Failure(format!("{}: [axis]: {e}", a.csv.display())))?,
+            )
         }
-        (None, true) => return Err(Failure(format!("{}: --grid-study needs an [axis] table with a tracker CSV", path.display()))),
+        (None, true) => {
+            return Err(Failure(format!(
+                "{}: --grid-study needs an [axis] table with a tracker CSV",
+                path.display()
+            )))
+        }
         _ => None,
     };
     let mut out = String::new();
@@ -236,7 +297,10 @@ pub fn fit(path: &Path, json: bool, grid_study: bool, threshold: Option<f64>) ->
         out.push('\n');
     } else {
         if !models.any() {
-            out.push_str(&format!("{}: no model is configured ([bilinear], [gravity] and [axis] are all absent)\n", path.display()));
+            out.push_str(&format!(
+                "{}: no model is configured ([bilinear], [gravity] and [axis] are all absent)\n",
+                path.display()
+            ));
         }
         if let Some(w) = &models.workpiece {
             out.push_str(&w.render_text());

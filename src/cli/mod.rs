@@ -146,7 +146,17 @@ pub fn main() -> i32 {
         } => holes(&program, format, dialect.as_deref()),
         Command::Check { program, dialect } => check(&program, dialect.as_deref()),
         Command::Correct(args) => correct::run(&args),
-        Command::Fit { sidecar, format, grid_study, grid_threshold } => correct::fit(&sidecar, format == FitFormat::Json, grid_study, grid_threshold),
+        Command::Fit {
+            sidecar,
+            format,
+            grid_study,
+            grid_threshold,
+        } => correct::fit(
+            &sidecar,
+            format == FitFormat::Json,
+            grid_study,
+            grid_threshold,
+        ),
         Command::Completions { shell } => {
             clap_complete::generate(
                 shell,

@@ -31,7 +31,14 @@ fn show(bytes: &[u8]) -> String {
 }
 
 /// Renders `old` against the result of `patches` as a unified diff with `context` lines.
-pub fn unified(old: &[u8], patches: &[Patch], old_name: &str, new_name: &str, context: usize, color: Color) -> String {
+pub fn unified(
+    old: &[u8],
+    patches: &[Patch],
+    old_name: &str,
+    new_name: &str,
+    context: usize,
+    color: Color,
+) -> String {
     let starts = line_starts(old);
     let n = starts.len();
     let range = |i: usize| starts[i]..starts.get(i + 1).copied().unwrap_or(old.len());
@@ -39,7 +46,11 @@ pub fn unified(old: &[u8], patches: &[Patch], old_name: &str, new_name: &str, co
     // boundary to the line they follow.
     let mut per_line: Vec<(usize, usize)> = Vec::with_capacity(patches.len());
     for (pi, p) in patches.iter().enumerate() {
-        let probe = if p.range.is_empty() && p.range.start > 0 { p.range.start - 1 } else { p.range.start };
+        let probe = if p.range.is_empty() && p.range.start > 0 {
+            p.range.start - 1
+        } else {
+            p.range.start
+        };
         let li = match starts.binary_search(&probe) {
             Ok(i) => i,
             Err(i) => i.saturating_sub(1),
@@ -74,7 +85,13 @@ pub fn unified(old: &[u8], patches: &[Patch], old_name: &str, new_name: &str, co
             changed.push((li, text));
         }
     }
-    let paint = |s: String, code: &str| if color == Color::Always { format!("\x1b[{code}m{s}\x1b[0m") } else { s };
+    let paint = |s: String, code: &str| {
+        if color == Color::Always {
+            format!("\x1b[{code}m{s}\x1b[0m")
+        } else {
+            s
+        }
+    };
     let mut out = String::new();
     if changed.is_empty() {
         return out;
@@ -129,7 +146,16 @@ pub fn unified(old: &[u8], patches: &[Patch], old_name: &str, new_name: &str, co
             }
         }
         let new_start = (first as isize + 1 + shift_before).max(1);
-        out.push_str(&paint(format!("@@ -{},{} +{},{} @@\n", first + 1, old_count, new_start, new_count), "36"));
+        out.push_str(&paint(
+            format!(
+                "@@ -{},{} +{},{} @@\n",
+                first + 1,
+                old_count,
+                new_start,
+                new_count
+            ),
+            "36",
+        ));
         out.push_str(&body);
         ci = cj + 1;
     }
@@ -142,7 +168,11 @@ fn split_lines(text: &[u8]) -> Vec<&[u8]> {
     let mut i = 0;
     while i < text.len() {
         if text[i] == b'\n' || text[i] == b'\r' {
-            let e = if text[i] == b'\r' && text.get(i + 1) == Some(&b'\n') { i + 2 } else { i + 1 };
+            let e = if text[i] == b'\r' && text.get(i + 1) == Some(&b'\n') {
+                i + 2
+            } else {
+                i + 1
+            };
             v.push(&text[s..e]);
             s = e;
             i = e;
@@ -164,20 +194,36 @@ mod tests {
     fn hunks_from_patches_match_a_general_diff() {
         let old = b"a\nX1.\nb\nc\nd\ne\nf\ng\nh\nX2.\n";
         let patches = vec![
-            Patch { range: 3..5, text: "1.500".into() },
-            Patch { range: 2..2, text: "(stamp)\n".into() },
-            Patch { range: 21..23, text: "2.500".into() },
+            Patch {
+                range: 3..5,
+                text: "1.500".into(),
+            },
+            Patch {
+                range: 2..2,
+                text: "(stamp)\n".into(),
+            },
+            Patch {
+                range: 21..23,
+                text: "2.500".into(),
+            },
         ];
         let new = crate::rewrite::apply(old, &patches).unwrap();
         let ours = unified(old, &patches, "a", "b", 1, Color::Never);
-        let general = similar::TextDiff::from_lines(std::str::from_utf8(old).unwrap(), std::str::from_utf8(&new).unwrap())
-            .unified_diff()
-            .context_radius(1)
-            .header("a", "b")
-            .to_string();
+        let general = similar::TextDiff::from_lines(
+            std::str::from_utf8(old).unwrap(),
+            std::str::from_utf8(&new).unwrap(),
+        )
+        .unified_diff()
+        .context_radius(1)
+        .header("a", "b")
+        .to_string();
         // Same changed lines; the general algorithm may order -/+ differently.
         let norm = |s: &str| {
-            let mut v: Vec<String> = s.lines().filter(|l| l.starts_with('+') || l.starts_with('-')).map(String::from).collect();
+            let mut v: Vec<String> = s
+                .lines()
+                .filter(|l| l.starts_with('+') || l.starts_with('-'))
+                .map(String::from)
+                .collect();
             v.sort();
             v
         };

@@ -49,13 +49,23 @@ impl Report<'_> {
     /// The summary figures.
     pub fn summary(&self) -> Summary {
         let h = &self.corrected.holes;
-        let units = h.first().map(|h| h.hole.units).unwrap_or(self.sidecar.units);
+        let units = h
+            .first()
+            .map(|h| h.hole.units)
+            .unwrap_or(self.sidecar.units);
         let res = |u: Units| 0.5 * 10f64.powi(-(u.min_decimals() as i32));
         Summary {
             holes: h.len(),
-            corrected: h.iter().filter(|c| c.magnitude >= res(c.hole.units)).count(),
+            corrected: h
+                .iter()
+                .filter(|c| c.magnitude >= res(c.hole.units))
+                .count(),
             max_correction: h.iter().map(|c| c.magnitude).fold(0.0, f64::max),
-            mean_correction: if h.is_empty() { 0.0 } else { h.iter().map(|c| c.magnitude).sum::<f64>() / h.len() as f64 },
+            mean_correction: if h.is_empty() {
+                0.0
+            } else {
+                h.iter().map(|c| c.magnitude).sum::<f64>() / h.len() as f64
+            },
             flagged: h.iter().filter(|c| !c.flags.is_empty()).count(),
             units,
         }
@@ -81,20 +91,38 @@ impl Report<'_> {
     }
 
     /// Renders the report in the format named by `path`'s extension.
-    pub fn render_for(&self, path: &std::path::Path, color: diff::Color) -> Result<Vec<u8>, String> {
-        let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).unwrap_or_default();
+    pub fn render_for(
+        &self,
+        path: &std::path::Path,
+        color: diff::Color,
+    ) -> Result<Vec<u8>, String> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .unwrap_or_default();
         match ext.as_str() {
             "diff" | "patch" => Ok(self.diff(color).into_bytes()),
             "json" => Ok(json::render(self).into_bytes()),
             "csv" => Ok(table::csv(self).into_bytes()),
             "md" => Ok(table::markdown(self).into_bytes()),
-            _ => Err(format!("{}: unknown report format `.{ext}`: use .diff, .md, .json or .csv", path.display())),
+            _ => Err(format!(
+                "{}: unknown report format `.{ext}`: use .diff, .md, .json or .csv",
+                path.display()
+            )),
         }
     }
 
     /// The unified diff.
     pub fn diff(&self, color: diff::Color) -> String {
-        diff::unified(self.source, &self.corrected.patches, &format!("a/{}", self.program), &format!("b/{}", self.output), 3, color)
+        diff::unified(
+            self.source,
+            &self.corrected.patches,
+            &format!("a/{}", self.program),
+            &format!("b/{}", self.output),
+            3,
+            color,
+        )
     }
 }
 

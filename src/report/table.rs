@@ -6,7 +6,10 @@ use crate::correct::HoleCorrection;
 fn f(v: f64, h: &HoleCorrection) -> String {
     let d = h.hole.units.min_decimals() + 1;
     let t = format!("{:.d$}", round6(v));
-    if t.trim_start_matches('-').bytes().all(|b| b == b'0' || b == b'.') {
+    if t.trim_start_matches('-')
+        .bytes()
+        .all(|b| b == b'0' || b == b'.')
+    {
         t.trim_start_matches('-').to_string()
     } else {
         t
@@ -25,7 +28,12 @@ fn csv_field(s: &str) -> String {
 pub fn csv(r: &Report<'_>) -> String {
     let mut out = String::from("index,line,cycle,units,x,y,z,r,x_new,y_new,z_new,r_new,ds_x,ds_y,ds_z,dg_x,dg_y,dg_z,axis_x,axis_y,axis_z,magnitude,flags\n");
     for h in &r.corrected.holes {
-        let mut row = vec![h.hole.index.to_string(), h.hole.line.to_string(), h.cycle.clone(), h.hole.units.to_string()];
+        let mut row = vec![
+            h.hole.index.to_string(),
+            h.hole.line.to_string(),
+            h.cycle.clone(),
+            h.hole.units.to_string(),
+        ];
         for v in [h.hole.x, h.hole.y, h.hole.z, h.hole.r] {
             row.push(f(v, h));
         }
@@ -49,24 +57,45 @@ pub fn markdown(r: &Report<'_>) -> String {
     let u = s.units;
     let mut out = format!("# holecomp report: {}\n\n", r.program);
     out.push_str(&format!("- corrected program: `{}`\n", r.output));
-    out.push_str(&format!("- sidecar: `{}` (units {})\n", r.sidecar.path.display(), r.sidecar.units));
-    out.push_str(&format!("- dialect: {}\n- models: {}\n", r.dialect, r.models_in_words()));
+    out.push_str(&format!(
+        "- sidecar: `{}` (units {})\n",
+        r.sidecar.path.display(),
+        r.sidecar.units
+    ));
+    out.push_str(&format!(
+        "- dialect: {}\n- models: {}\n",
+        r.dialect,
+        r.models_in_words()
+    ));
     out.push_str(&format!(
         "- holes: {} found, {} corrected; largest correction {:.4} {u}, mean {:.4} {u}; {} flagged\n",
         s.holes, s.corrected, s.max_correction, s.mean_correction, s.flagged
     ));
-    out.push_str(&format!("- program sha256 `{}`, sidecar sha256 `{}`\n", r.corrected.program_sha256, r.corrected.sidecar_sha256));
+    out.push_str(&format!(
+        "- program sha256 `{}`, sidecar sha256 `{}`\n",
+        r.corrected.program_sha256, r.corrected.sidecar_sha256
+    ));
     if !r.corrected.warnings.is_empty() {
         out.push_str("\n## Warnings\n\n");
         for w in &r.corrected.warnings {
             out.push_str(&format!("- {}\n", w.message));
         }
     }
-    let flagged: Vec<&HoleCorrection> = r.corrected.holes.iter().filter(|h| !h.flags.is_empty()).collect();
+    let flagged: Vec<&HoleCorrection> = r
+        .corrected
+        .holes
+        .iter()
+        .filter(|h| !h.flags.is_empty())
+        .collect();
     if !flagged.is_empty() {
         out.push_str("\n## Flagged holes\n\n");
         for h in flagged {
-            out.push_str(&format!("- hole {} (line {}): {}\n", h.hole.index, h.hole.line, flags(h)));
+            out.push_str(&format!(
+                "- hole {} (line {}): {}\n",
+                h.hole.index,
+                h.hole.line,
+                flags(h)
+            ));
         }
     }
     out.push_str(&format!("\n## Holes ({u})\n\n| # | line | cycle | before X | before Y | before Z | after X | after Y | after Z | ΔS | ΔG | axis | \\|Δ\\| | flags |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"));

@@ -595,24 +595,84 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         let (mut ins_r, mut ins_z) = (String::new(), String::new());
         let r_c = if inc {
             let b = base?;
-            b + self.put(b'R', slots[3].as_ref(), t.r - b, self.c_cycle_r, false, &mut ins_r, spaced, lower, sib)
+            b + self.put(
+                b'R',
+                slots[3].as_ref(),
+                t.r - b,
+                self.c_cycle_r,
+                false,
+                &mut ins_r,
+                spaced,
+                lower,
+                sib,
+            )
         } else {
-            self.put(b'R', slots[3].as_ref(), t.r, self.c_cycle_r, false, &mut ins_r, spaced, lower, sib)
+            self.put(
+                b'R',
+                slots[3].as_ref(),
+                t.r,
+                self.c_cycle_r,
+                false,
+                &mut ins_r,
+                spaced,
+                lower,
+                sib,
+            )
         };
         self.c_cycle_r = Some(if inc { r_c - base? } else { r_c });
         let z_c = if inc {
-            r_c + self.put(b'Z', slots[2].as_ref(), t.z - r_c, self.c_cycle_z, false, &mut ins_z, spaced, lower, sib)
+            r_c + self.put(
+                b'Z',
+                slots[2].as_ref(),
+                t.z - r_c,
+                self.c_cycle_z,
+                false,
+                &mut ins_z,
+                spaced,
+                lower,
+                sib,
+            )
         } else {
-            self.put(b'Z', slots[2].as_ref(), t.z, self.c_cycle_z, false, &mut ins_z, spaced, lower, sib)
+            self.put(
+                b'Z',
+                slots[2].as_ref(),
+                t.z,
+                self.c_cycle_z,
+                false,
+                &mut ins_z,
+                spaced,
+                lower,
+                sib,
+            )
         };
         self.c_cycle_z = Some(if inc { z_c - r_c } else { z_c });
         for a in 0..2 {
             let desired = [t.x, t.y][a];
             let c = self.cpos[a]?;
             let w = if inc {
-                c + self.put(LETTERS[a], slots[a].as_ref(), desired - c, Some(0.0), force_xy, ins, spaced, lower, sib)
+                c + self.put(
+                    LETTERS[a],
+                    slots[a].as_ref(),
+                    desired - c,
+                    Some(0.0),
+                    force_xy,
+                    ins,
+                    spaced,
+                    lower,
+                    sib,
+                )
             } else {
-                self.put(LETTERS[a], slots[a].as_ref(), desired, Some(c), force_xy, ins, spaced, lower, sib)
+                self.put(
+                    LETTERS[a],
+                    slots[a].as_ref(),
+                    desired,
+                    Some(c),
+                    force_xy,
+                    ins,
+                    spaced,
+                    lower,
+                    sib,
+                )
             };
             self.cpos[a] = Some(w);
         }

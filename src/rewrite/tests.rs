@@ -7,8 +7,16 @@ fn dialect(name: &str) -> Dialect {
 
 /// A synthetic correction: a function of the hole position, different for every hole.
 fn shift(h: &DrillPoint) -> [f64; 3] {
-    let k = if h.units == crate::units::Units::Inch { 1.0 / 25.4 } else { 1.0 };
-    [k * (0.1 + h.x * 1e-3), k * (-0.05 + h.y * 2e-4 + h.x * 1e-4), k * (0.02 + h.x * 1e-5)]
+    let k = if h.units == crate::units::Units::Inch {
+        1.0 / 25.4
+    } else {
+        1.0
+    };
+    [
+        k * (0.1 + h.x * 1e-3),
+        k * (-0.05 + h.y * 2e-4 + h.x * 1e-4),
+        k * (0.02 + h.x * 1e-5),
+    ]
 }
 
 /// Moves every hole by `shift`, re-parses the output and checks that every hole moved by
@@ -21,22 +29,53 @@ fn round_trip(src: &str, d: &str) -> String {
     assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
     let text = apply(src.as_bytes(), &rw.patches).unwrap();
     let (after, out2) = holes(&text, &d);
-    assert!(!out2.has_errors(), "{:?}\n{}", out2.diagnostics, String::from_utf8_lossy(&text));
-    assert_eq!(before.len(), after.len(), "{}", String::from_utf8_lossy(&text));
+    assert!(
+        !out2.has_errors(),
+        "{:?}\n{}",
+        out2.diagnostics,
+        String::from_utf8_lossy(&text)
+    );
+    assert_eq!(
+        before.len(),
+        after.len(),
+        "{}",
+        String::from_utf8_lossy(&text)
+    );
     for (b, a) in before.iter().zip(&after) {
         let s = shift(b);
         let tol = 0.5 * 10f64.powi(-(d.min_decimals(b.units) as i32)) + 1e-9;
         // Explicit drilling keeps its approach height: only the plunge depth moves.
-        let dr = if b.cycle == CycleId::Explicit { 0.0 } else { s[2] };
-        for (k, (orig, new, ds)) in [(b.x, a.x, s[0]), (b.y, a.y, s[1]), (b.z, a.z, s[2]), (b.r, a.r, dr)].into_iter().enumerate() {
-            assert!((orig + ds - new).abs() <= tol * 2.0, "hole {} axis {k}: {orig} + {ds} != {new}\n{}", b.index, String::from_utf8_lossy(&text));
+        let dr = if b.cycle == CycleId::Explicit {
+            0.0
+        } else {
+            s[2]
+        };
+        for (k, (orig, new, ds)) in [
+            (b.x, a.x, s[0]),
+            (b.y, a.y, s[1]),
+            (b.z, a.z, s[2]),
+            (b.r, a.r, dr),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            assert!(
+                (orig + ds - new).abs() <= tol * 2.0,
+                "hole {} axis {k}: {orig} + {ds} != {new}\n{}",
+                b.index,
+                String::from_utf8_lossy(&text)
+            );
         }
     }
     for p in &rw.patches {
         if !p.range.is_empty() {
             let old = &src.as_bytes()[p.range.clone()];
             let n = crate::syntax::number_at(old, 0, old.len(), true);
-            assert!(n.is_some_and(|n| n.range.end == old.len()), "patch replaced non-number {:?}", String::from_utf8_lossy(old));
+            assert!(
+                n.is_some_and(|n| n.range.end == old.len()),
+                "patch replaced non-number {:?}",
+                String::from_utf8_lossy(old)
+            );
         }
     }
     String::from_utf8(text).unwrap()
@@ -60,7 +99,10 @@ fn fanuc_continuation_keeps_style_and_inserts_inherited_words() {
     let out = round_trip(src, "fanuc");
     assert!(out.contains("X100.200 Y149.990 Z-5.979 R2.021"), "{out}");
     // The continuation block inherited Y, Z and R; they move differently now.
-    assert!(out.contains("\r\nX200.300 Y150.000 Z-5.978 R2.022\r\n"), "{out}");
+    assert!(
+        out.contains("\r\nX200.300 Y150.000 Z-5.978 R2.022\r\n"),
+        "{out}"
+    );
     assert!(out.ends_with("M30\r\n%\r\n"));
 }
 
@@ -89,12 +131,16 @@ fn explicit_drilling_moves_the_positioning_block() {
 fn sinumerik_mcall_shifts_the_cycle_depth() {
     let src = "%_N_PANEL_MPF\n;$PATH=/_N_MPF_DIR\nG71 G90 G0 X0 Y0 Z50\nMCALL CYCLE81(10, 0, 2, -5, )\nX10 Y10\nX20 Y10\nMCALL\nM30\n";
     let out = round_trip(src, "sinumerik");
-    assert!(out.contains("MCALL CYCLE81(10, 0.020, 2, -4.980, )\nX10.110"), "{out}");
+    assert!(
+        out.contains("MCALL CYCLE81(10, 0.020, 2, -4.980, )\nX10.110"),
+        "{out}"
+    );
 }
 
 #[test]
 fn inch_program_gets_four_decimals() {
-    let src = "%\nO3\nG20 G90 G0 X0. Y0. Z1.\nG83 X1.2500 Y2.5000 Z-.5 R.1 Q.1 F10.\nX2.5\nG80\nM30\n%\n";
+    let src =
+        "%\nO3\nG20 G90 G0 X0. Y0. Z1.\nG83 X1.2500 Y2.5000 Z-.5 R.1 Q.1 F10.\nX2.5\nG80\nM30\n%\n";
     let out = round_trip(src, "fanuc");
     assert!(out.contains("Z-.4992 R.1008"), "{out}");
 }
@@ -109,6 +155,15 @@ fn plane_move_after_a_corrected_hole_is_restored() {
 
 #[test]
 fn overlapping_patches_are_refused() {
-    let p = [Patch { range: 0..3, text: "a".into() }, Patch { range: 2..4, text: "b".into() }];
+    let p = [
+        Patch {
+            range: 0..3,
+            text: "a".into(),
+        },
+        Patch {
+            range: 2..4,
+            text: "b".into(),
+        },
+    ];
     assert!(apply(b"hello", &p).is_err());
 }
