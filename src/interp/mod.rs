@@ -368,6 +368,9 @@ impl Interp<'_> {
                     if src.get(vs) == Some(&b'=') {
                         vs += 1;
                     }
+                    while vs < r.end && matches!(src[vs], b' ' | b'\t') {
+                        vs += 1;
+                    }
                     let num = number_at(src, vs, r.end, d.lex.spaces_in_words)
                         .filter(|n| n.range.end == r.end);
                     words.push(Word {
