@@ -1,0 +1,391 @@
+//! The main job end to end: corrected samples (snapshots and re-parsed positions), the
+//! stamp, limits, and refusals that must leave nothing on disk.
+
+use crate::common::snapshot_settings;
+use holecomp::correct::{correct, Models};
+use holecomp::dialect::Dialect;
+use holecomp::report::{diff::Color, Report};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_holecomp"))
+}
+
+/// Copies a sample folder into a temporary folder (so outputs land there).
+fn sample_copy(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for e in fs::read_dir(root().join("samples").join(name)).unwrap() {
+        let p = e.unwrap().path();
+        if p.to_string_lossy().contains(".corrected.") {
+            continue;
+        }
+        fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn run_sample(name: &str, program: &str) -> (String, String) {
+    let dir = root().join("samples").join(name);
+    let path = dir.join(program);
+    let src = fs::read(&path).unwrap();
+    let d = Dialect::for_path(&path);
+    let side = holecomp::sidecar::load(&path.with_extension("holecomp.toml")).unwrap();
+    let models = Models::fit(&side).unwrap();
+    let c = correct(&src, &d, &side, &models, false).unwrap();
+    // Re-parse: every hole is where the correction put it, within the resolution.
+    let (after, out) = holecomp::interp::holes(&c.output, &d);
+    assert!(!out.has_errors());
+    assert_eq!(after.len(), c.holes.len());
+    for (h, a) in c.holes.iter().zip(&after) {
+        let tol = 0.5 * 10f64.powi(-(h.hole.units.min_decimals() as i32)) + 1e-9;
+        for (k, got) in [a.x, a.y, a.z, a.r].into_iter().enumerate() {
+            assert!(
+                (got - h.corrected[k]).abs() <= tol,
+                "{name} hole {} axis {k}: {got} vs {}",
+                h.hole.index,
+                h.corrected[k]
+            );
+        }
+    }
+    let rel = format!("samples/{name}/{program}");
+    let report = Report {
+        program: rel.clone(),
+        output: rel.replace(".n", ".corrected.n"),
+        dialect: d.name.clone(),
+        source: &src,
+        sidecar: &side,
+        models: &models,
+        corrected: &c,
+    };
+    (
+        String::from_utf8(c.output.clone()).unwrap(),
+        report.diff(Color::Never),
+    )
+}
+
+#[test]
+fn corrected_samples_and_their_diffs() {
+    for (name, program) in [
+        ("launch-container", "launch-container.nc"),
+        ("fuselage-joint", "fuselage-joint.ngc"),
+    ] {
+        let (text, diff) = run_sample(name, program);
+        assert!(text.contains("holecomp 0.1.0 program-sha256="));
+        snapshot_settings().bind(|| {
+            insta::assert_snapshot!(format!("corrected__{name}"), text.replace("\r\n", "\n"));
+            insta::assert_snapshot!(format!("diff__{name}"), diff);
+        });
+    }
+}
+
+#[test]
+fn zero_measured_error_leaves_every_coordinate_alone() {
+    let dir = sample_copy("launch-container");
+    let csv = dir.path().join("launch-container.refs.csv");
+    let text = fs::read_to_string(&csv).unwrap();
+    let mut out = String::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() == 8 && f[1] != "role" {
+            out.push_str(&format!(
+                "{},{},{},{},{},{},{},{}\n",
+                f[0], f[1], f[2], f[3], f[4], f[2], f[3], f[4]
+            ));
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    fs::write(&csv, out).unwrap();
+    // The exact solver: zero error gives a zero coefficient (theory would not).
+    let toml = dir.path().join("launch-container.holecomp.toml");
+    let t = fs::read_to_string(&toml)
+        .unwrap()
+        .replace("solver = \"genetic\"", "solver = \"exact\"");
+    fs::write(&toml, t).unwrap();
+    let program = dir.path().join("launch-container.nc");
+    let st = bin()
+        .arg("correct")
+        .arg(&program)
+        .arg("-q")
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let before = fs::read(&program).unwrap();
+    let after = fs::read(dir.path().join("launch-container.corrected.nc")).unwrap();
+    // Only the stamp line was added.
+    let b: Vec<&[u8]> = before.split(|&c| c == b'\n').collect();
+    let a: Vec<&[u8]> = after
+        .split(|&c| c == b'\n')
+        .filter(|l| !l.starts_with(b"(holecomp "))
+        .collect();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn stamped_output_is_refused_unless_forced() {
+    let dir = sample_copy("launch-container");
+    let program = dir.path().join("launch-container.nc");
+    assert!(bin()
+        .arg("correct")
+        .arg(&program)
+        .arg("-q")
+        .status()
+        .unwrap()
+        .success());
+    let once = dir.path().join("launch-container.corrected.nc");
+    let again = dir.path().join("again.nc");
+    let out = bin()
+        .arg("correct")
+        .arg(&once)
+        .arg("--sidecar")
+        .arg(dir.path().join("launch-container.holecomp.toml"))
+        .arg("-o")
+        .arg(&again)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("line 3") && err.contains("stamp") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(!again.exists());
+    let out = bin()
+        .arg("correct")
+        .arg(&once)
+        .arg("--sidecar")
+        .arg(dir.path().join("launch-container.holecomp.toml"))
+        .arg("-o")
+        .arg(&again)
+        .arg("--force")
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = fs::read_to_string(&again).unwrap();
+    assert_eq!(
+        text.matches("(holecomp ").count(),
+        1,
+        "the stamp is replaced, not added"
+    );
+}
+
+#[test]
+fn corrections_over_the_limit_are_refused_naming_the_worst_holes() {
+    let dir = sample_copy("launch-container");
+    let toml = dir.path().join("launch-container.holecomp.toml");
+    let t = fs::read_to_string(&toml)
+        .unwrap()
+        .replace("max_correction = 4.0", "max_correction = 1.0");
+    fs::write(&toml, t).unwrap();
+    let before = files(dir.path());
+    let out = bin()
+        .arg("correct")
+        .arg(dir.path().join("launch-container.nc"))
+        .arg("--report")
+        .arg(dir.path().join("r.json"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("max_correction = 1") && err.contains("hole ") && err.contains("(line "),
+        "{err}"
+    );
+    assert!(err.contains("nothing was written"), "{err}");
+    assert_eq!(files(dir.path()), before, "nothing may be written");
+}
+
+#[test]
+fn sidecar_errors_write_nothing_and_name_the_problem() {
+    let cases: [(&str, &str, &str, &[&str]); 5] = [
+        (
+            "launch-container.holecomp.toml",
+            "outside = \"refuse\"",
+            "outside = \"refuse\"\ncolour = 1",
+            &["colour", "known"],
+        ),
+        (
+            "launch-container.holecomp.toml",
+            "units = \"mm\"",
+            "units = \"furlong\"",
+            &["units"],
+        ),
+        (
+            "launch-container.holecomp.toml",
+            "csv = \"launch-container.refs.csv\"",
+            "csv = \"missing.csv\"",
+            &["missing.csv"],
+        ),
+        (
+            "launch-container.refs.csv",
+            "C2,corner",
+            "C1,corner",
+            &["C1", "line"],
+        ),
+        (
+            "launch-container.refs.csv",
+            "C2,corner,6950.000",
+            "C2,corner,NaN",
+            &["line 5", "x"],
+        ),
+    ];
+    for (file, from, to, needles) in cases {
+        let dir = sample_copy("launch-container");
+        let p = dir.path().join(file);
+        let t = fs::read_to_string(&p).unwrap();
+        assert!(t.contains(from), "{file}: {from}");
+        fs::write(&p, t.replacen(from, to, 1)).unwrap();
+        let before = files(dir.path());
+        let out = bin()
+            .arg("correct")
+            .arg(dir.path().join("launch-container.nc"))
+            .arg("--report")
+            .arg(dir.path().join("r.diff"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{to}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for n in needles {
+            assert!(err.contains(n), "{to}: `{n}` not in {err}");
+        }
+        assert_eq!(files(dir.path()), before, "{to}: nothing may be written");
+    }
+}
+
+#[test]
+fn refused_program_writes_nothing() {
+    let dir = sample_copy("launch-container");
+    let p = dir.path().join("launch-container.nc");
+    let t = fs::read_to_string(&p)
+        .unwrap()
+        .replacen("G99 G81", "G68 X0. Y0. R1.\r\nG99 G81", 1);
+    fs::write(&p, t).unwrap();
+    let before = files(dir.path());
+    let out = bin().arg("correct").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("launch-container.nc:") && err.contains("G68"),
+        "{err}"
+    );
+    assert_eq!(files(dir.path()), before);
+}
+
+#[test]
+fn no_model_means_byte_identical_output() {
+    let dir = sample_copy("explicit-drill");
+    let p = dir.path().join("explicit-drill.nc");
+    let out = bin()
+        .arg("correct")
+        .arg(&p)
+        .arg("-o")
+        .arg("-")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(out.stdout, fs::read(&p).unwrap());
+}
+
+#[test]
+fn output_never_overwrites_the_input() {
+    let dir = sample_copy("launch-container");
+    let p = dir.path().join("launch-container.nc");
+    let before = fs::read(&p).unwrap();
+    let out = bin()
+        .arg("correct")
+        .arg(&p)
+        .arg("-o")
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("overwrite the input"));
+    assert_eq!(fs::read(&p).unwrap(), before);
+}
+
+#[test]
+fn write_failure_leaves_no_partial_file() {
+    let dir = sample_copy("launch-container");
+    let ro = dir.path().join("ro");
+    fs::create_dir(&ro).unwrap();
+    let mut perm = fs::metadata(&ro).unwrap().permissions();
+    perm.set_readonly(true);
+    fs::set_permissions(&ro, perm).unwrap();
+    // Root ignores read-only folders; a missing folder fails for everyone.
+    let target = dir.path().join("no-such-folder").join("out.nc");
+    let out = bin()
+        .arg("correct")
+        .arg(dir.path().join("launch-container.nc"))
+        .arg("-o")
+        .arg(&target)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cannot write") && err.contains("out.nc"),
+        "{err}"
+    );
+    assert!(!target.exists());
+    assert!(!files(dir.path())
+        .iter()
+        .any(|f| f.starts_with(".holecomp-")));
+}
+
+#[test]
+fn fit_reports_every_solver_and_the_grid_study() {
+    let out = bin()
+        .arg("fit")
+        .arg(root().join("samples/launch-container/launch-container.holecomp.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for s in [
+        "average",
+        "least-squares",
+        "genetic",
+        "exact",
+        "theory",
+        "check",
+    ] {
+        assert!(text.contains(s), "{s} missing:\n{text}");
+    }
+    let out = bin()
+        .arg("fit")
+        .arg(root().join("samples/fuselage-joint/fuselage-joint.holecomp.toml"))
+        .arg("--grid-study")
+        .arg("--format")
+        .arg("json")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["grid_study"].is_object(), "{v}");
+    assert_eq!(v["schema_version"], 1);
+}
