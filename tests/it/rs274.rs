@@ -59,6 +59,10 @@ impl Drop for Scratch {
 
 /// Runs rs274 on `ngc` and returns its canonical output, or its error message.
 pub fn run(ngc: &Path) -> Result<String, String> {
+    // rs274 processes running side by side crash now and then (a bus error, exit status
+    // 135, seen when two tests ran it at once): run one at a time.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let exe = rs274().ok_or("rs274 not found: run .ci/install-rs274.sh or set HOLECOMP_RS274")?;
     let scratch = Scratch::new();
     let out = scratch.0.join("out.txt");

@@ -1,0 +1,495 @@
+//! Every fixture and sample, end to end: the holes holecomp finds against the
+//! hand-computed CSVs, snapshots of the listing and of the `check` diagnostics, the
+//! refused programs against `err/README.md`, the rewrite round trip, and the differential
+//! test against LinuxCNC's rs274 before and after a synthetic rewrite.
+
+use crate::common::{
+    all_programs, err_fixtures, expected, resolution, shift, snapshot_settings, Program,
+};
+use crate::rs274;
+use holecomp::dialect::Dialect;
+use holecomp::interp::{self, CycleId, DrillPoint};
+use holecomp::listing::{self, Format};
+use holecomp::render;
+use holecomp::rewrite::{apply, rewrite, Patch, Target};
+use holecomp::syntax::{number_at, LineIndex, Severity};
+
+/// Tolerance of the comparison with the hand-computed CSVs.
+const CSV_TOLERANCE: f64 = 1e-6;
+/// Tolerance of the comparison with rs274, which prints 4 decimals.
+const RS274_TOLERANCE: f64 = 1e-4;
+
+/// The holes of an accepted program, or why it was refused.
+fn holes_ok(p: &Program, src: &[u8], d: &Dialect) -> Result<Vec<DrillPoint>, String> {
+    let (holes, out) = interp::holes(src, d);
+    let errors: Vec<_> = out
+        .diagnostics
+        .iter()
+        .filter(|x| x.severity == Severity::Error)
+        .cloned()
+        .collect();
+    if !errors.is_empty() {
+        return Err(format!(
+            "refused:\n{}",
+            render::diagnostics(&p.rel, src, &errors, 5)
+        ));
+    }
+    if out.holes != holes.len() {
+        return Err(format!(
+            "Outcome.holes is {}, {} holes collected",
+            out.holes,
+            holes.len()
+        ));
+    }
+    Ok(holes)
+}
+
+/// Runs `check` on every item, collecting failures (panics included, e.g. a snapshot
+/// mismatch) so that one bad fixture does not hide the others.
+fn each<T>(
+    what: &str,
+    items: &[T],
+    name: impl Fn(&T) -> String,
+    check: impl Fn(&T) -> Vec<String>,
+) {
+    let mut failures = Vec::new();
+    for item in items {
+        let problems = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check(item)))
+        {
+            Ok(p) => p,
+            Err(e) => vec![e
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "panicked".into())],
+        };
+        if !problems.is_empty() {
+            failures.push(format!("{}:\n  {}", name(item), problems.join("\n  ")));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{what}: {} of {} fail:\n{}",
+        failures.len(),
+        items.len(),
+        failures.join("\n")
+    );
+}
+
+/// The differences between holecomp's holes and the hand-computed CSV.
+fn compare_with_csv(p: &Program) -> Vec<String> {
+    let d = p.dialect();
+    let src = p.src();
+    let got = match holes_ok(p, &src, &d) {
+        Ok(h) => h,
+        Err(e) => return vec![e],
+    };
+    let want = expected(&p.csv);
+    let mut problems = Vec::new();
+    if got.len() != want.len() {
+        problems.push(format!(
+            "holecomp finds {} holes, the CSV has {}",
+            got.len(),
+            want.len()
+        ));
+    }
+    for (g, w) in got.iter().zip(&want) {
+        let close = |a: f64, b: f64| (a - b).abs() <= CSV_TOLERANCE;
+        let name = g.cycle.name(&d);
+        if g.index != w.index
+            || g.line != w.line
+            || name != w.cycle
+            || !close(g.x, w.x)
+            || !close(g.y, w.y)
+            || !close(g.z, w.z)
+            || !close(g.r, w.r)
+        {
+            problems.push(format!(
+                "hole {}: expected line {} {} x={} y={} z={} r={}, got index {} line {} {} x={} y={} z={} r={}",
+                w.index, w.line, w.cycle, w.x, w.y, w.z, w.r,
+                g.index, g.line, name, g.x, g.y, g.z, g.r
+            ));
+        }
+    }
+    problems
+}
+
+/// The real assertion on positions: every ok fixture and every sample against its
+/// hand-computed CSV (count, index, line, cycle, x y z r within 1e-6).
+#[test]
+fn holes_equal_the_hand_computed_csvs() {
+    each(
+        "hand-computed holes",
+        &all_programs(),
+        |p| p.rel.clone(),
+        compare_with_csv,
+    );
+}
+
+#[test]
+fn holes_listing_snapshots() {
+    each(
+        "holes listing",
+        &all_programs(),
+        |p| p.rel.clone(),
+        |p| {
+            let d = p.dialect();
+            let src = p.src();
+            let holes = match holes_ok(p, &src, &d) {
+                Ok(h) => h,
+                Err(e) => return vec![e],
+            };
+            let text = listing::holes(&holes, &d, Format::Csv);
+            // One row per hole below the header.
+            if text.lines().count() != holes.len() + 1 {
+                return vec![format!(
+                    "{} rows for {} holes",
+                    text.lines().count() - 1,
+                    holes.len()
+                )];
+            }
+            snapshot_settings().bind(|| {
+                insta::assert_snapshot!(format!("holes__{}__{}", p.kind, p.name), text);
+            });
+            vec![]
+        },
+    );
+}
+
+/// What `holecomp check` prints for a program's diagnostics (the summary line aside).
+fn check_text(rel: &str, src: &[u8], d: &Dialect) -> String {
+    let (_, out) = interp::holes(src, d);
+    render::diagnostics(rel, src, &out.diagnostics, 50)
+}
+
+/// Accepted programs may still warn (a hole behind block delete): their `check` output
+/// is a snapshot too.
+#[test]
+fn check_snapshots_of_accepted_programs() {
+    each(
+        "check on accepted programs",
+        &all_programs(),
+        |p| p.rel.clone(),
+        |p| {
+            let d = p.dialect();
+            let src = p.src();
+            if let Err(e) = holes_ok(p, &src, &d) {
+                return vec![e];
+            }
+            let text = check_text(&p.rel, &src, &d);
+            snapshot_settings().bind(|| {
+                insta::assert_snapshot!(format!("check__{}__{}", p.kind, p.name), text);
+            });
+            vec![]
+        },
+    );
+}
+
+/// Every refused program has an error, and the first one is at the line and column of
+/// `err/README.md`'s table (computed with `LineIndex`).
+///
+/// Fails today (holecomp bugs, not fixture bugs; see the closing note of work-e):
+/// - `cycle-in-g18.nc`, `cycle-in-g19.ngc`: the error points at the block start (6:1,
+///   4:1) instead of the cycle word `G81` (6:5, 4:5);
+/// - `empty.nc`: accepted (no diagnostic at all) instead of refused at 1:1;
+/// - `sinumerik-subprogram-call.mpf`: the lexer's error on `"` (7:10) comes before the
+///   interpreter's error on `CALL` (7:5): diagnostics are not in source order.
+#[test]
+fn refused_programs_fail_at_the_documented_line_and_column() {
+    each(
+        "refused programs",
+        &err_fixtures(),
+        |f| f.rel.clone(),
+        |f| {
+            let src = std::fs::read(&f.path).unwrap();
+            let d = Dialect::for_path(&f.path);
+            let (_, out) = interp::holes(&src, &d);
+            let index = LineIndex::new(&src);
+            let errors: Vec<_> = out
+                .diagnostics
+                .iter()
+                .filter(|x| x.severity == Severity::Error)
+                .collect();
+            let Some(first) = errors.first() else {
+                return vec![format!(
+                    "accepted, expected an error at {}:{}",
+                    f.at.0, f.at.1
+                )];
+            };
+            let mut problems = Vec::new();
+            let at = index.line_col(first.range.start);
+            if at != f.at {
+                problems.push(format!(
+                    "first error at {}:{} ({}), err/README.md says {}:{}",
+                    at.0, at.1, first.message, f.at.0, f.at.1
+                ));
+            }
+            // The diagnostics are documented to be in source order.
+            let earliest = errors.iter().map(|e| e.range.start).min().unwrap();
+            if earliest != first.range.start {
+                let (l, c) = index.line_col(earliest);
+                problems.push(format!(
+                    "the first error is not the earliest: another starts at {l}:{c}"
+                ));
+            }
+            problems
+        },
+    );
+}
+
+#[test]
+fn check_snapshots_of_refused_programs() {
+    each(
+        "check on refused programs",
+        &err_fixtures(),
+        |f| f.rel.clone(),
+        |f| {
+            let src = std::fs::read(&f.path).unwrap();
+            let d = Dialect::for_path(&f.path);
+            let text = check_text(&f.rel, &src, &d);
+            // A snapshot must not record a wrong position: the documented one comes first.
+            let want = format!("{}:{}:{}: error: ", f.rel, f.at.0, f.at.1);
+            if !text.starts_with(&want) {
+                return vec![format!(
+                    "the rendered diagnostics do not start with `{want}`:\n{text}"
+                )];
+            }
+            snapshot_settings().bind(|| {
+                insta::assert_snapshot!(format!("check__err__{}", f.file), text);
+            });
+            vec![]
+        },
+    );
+}
+
+/// Where a moved hole must be found again: explicit drilling keeps its approach height
+/// (only X, Y and the plunge Z move), a cycle moves R and Z together.
+fn target_of(h: &DrillPoint) -> [f64; 4] {
+    let t = Target::moved(h, shift(h));
+    let r = if h.cycle == CycleId::Explicit {
+        h.r
+    } else {
+        t.r
+    };
+    [t.x, t.y, t.z, r]
+}
+
+/// The synthetic rewrite of `src`: the patched program and its patches.
+fn moved_program(p: &Program, src: &[u8], d: &Dialect) -> Result<(Vec<u8>, Vec<Patch>), String> {
+    let rw = rewrite(src, d, |h| Target::moved(h, shift(h)));
+    if rw.has_errors() {
+        return Err(format!(
+            "the rewrite is refused:\n{}",
+            render::diagnostics(&p.rel, src, &rw.diagnostics, 5)
+        ));
+    }
+    let text = apply(src, &rw.patches).map_err(|e| e.to_string())?;
+    Ok((text, rw.patches))
+}
+
+/// Moves every hole by [`shift`], re-parses, and checks each hole is at its target, that
+/// every replacing patch replaced a number, and that the identity rewrite changes nothing.
+fn rewrite_round_trip(p: &Program) -> Vec<String> {
+    let d = p.dialect();
+    let src = p.src();
+    let before = match holes_ok(p, &src, &d) {
+        Ok(h) => h,
+        Err(e) => return vec![e],
+    };
+    let mut problems = Vec::new();
+    // The identity rewrite changes nothing.
+    let id = rewrite(&src, &d, Target::of);
+    if !id.patches.is_empty() {
+        problems.push(format!("identity rewrite made patches: {:?}", id.patches));
+    }
+    if apply(&src, &id.patches).ok().as_deref() != Some(&src[..]) {
+        problems.push("identity rewrite is not byte-identical".into());
+    }
+    let (text, patches) = match moved_program(p, &src, &d) {
+        Ok(t) => t,
+        Err(e) => {
+            problems.push(e);
+            return problems;
+        }
+    };
+    if patches.is_empty() && !before.is_empty() {
+        problems.push("every hole moves, yet there is no patch".into());
+    }
+    for q in &patches {
+        if q.range.is_empty() {
+            continue;
+        }
+        let old = &src[q.range.clone()];
+        let n = number_at(old, 0, old.len(), d.lex.spaces_in_words);
+        if n.is_none_or(|n| n.range.end != old.len()) {
+            problems.push(format!(
+                "patch {:?} replaced `{}`, not a number",
+                q.range,
+                String::from_utf8_lossy(old)
+            ));
+        }
+    }
+    let (after, out) = interp::holes(&text, &d);
+    if out.has_errors() {
+        problems.push(format!(
+            "the rewritten program is refused:\n{}",
+            render::diagnostics(&p.rel, &text, &out.diagnostics, 5)
+        ));
+    }
+    if before.len() != after.len() {
+        problems.push(format!(
+            "{} holes before, {} after",
+            before.len(),
+            after.len()
+        ));
+    }
+    for (b, a) in before.iter().zip(&after) {
+        let want = target_of(b);
+        let got = [a.x, a.y, a.z, a.r];
+        let tol = resolution(&d, b.units) + 1e-9;
+        if a.cycle != b.cycle || a.units != b.units {
+            problems.push(format!("hole {}: cycle or units changed", b.index));
+        }
+        for (k, axis) in ["x", "y", "z", "r"].iter().enumerate() {
+            if (want[k] - got[k]).abs() > tol {
+                problems.push(format!(
+                    "hole {} (line {}): {axis} was {}, target {}, found {}",
+                    b.index,
+                    b.line,
+                    [b.x, b.y, b.z, b.r][k],
+                    want[k],
+                    got[k]
+                ));
+            }
+        }
+    }
+    if !problems.is_empty() && std::env::var_os("HOLECOMP_SHOW").is_some() {
+        problems.push(String::from_utf8_lossy(&text).into_owned());
+    }
+    problems
+}
+
+#[test]
+fn rewrite_round_trip_on_every_program() {
+    each(
+        "rewrite round trip",
+        &all_programs(),
+        |p| p.rel.clone(),
+        rewrite_round_trip,
+    );
+}
+
+/// holecomp's holes against rs274's drill points: count, x, y, z and the feed start.
+fn compare_with_rs274(ours: &[DrillPoint], canon: &str) -> Vec<String> {
+    let theirs = rs274::drill_points(canon);
+    let mut problems = Vec::new();
+    if ours.len() != theirs.len() {
+        problems.push(format!(
+            "holecomp finds {} holes, rs274 {}",
+            ours.len(),
+            theirs.len()
+        ));
+    }
+    for (h, t) in ours.iter().zip(&theirs) {
+        let mine = [h.x, h.y, h.z, h.r];
+        if mine
+            .iter()
+            .zip(t)
+            .any(|(a, b)| (a - b).abs() > RS274_TOLERANCE)
+        {
+            problems.push(format!(
+                "hole {} (line {}): holecomp x={} y={} z={} r={}, rs274 x={} y={} z={} start={}",
+                h.index, h.line, h.x, h.y, h.z, h.r, t[0], t[1], t[2], t[3]
+            ));
+        }
+    }
+    problems
+}
+
+/// rs274 on a program given as bytes (written to a temp `.ngc` file).
+fn rs274_on(text: &[u8]) -> Result<String, String> {
+    let tmp = tempfile::Builder::new()
+        .prefix("holecomp-moved-")
+        .suffix(".ngc")
+        .tempfile()
+        .map_err(|e| e.to_string())?;
+    std::fs::write(tmp.path(), text).map_err(|e| e.to_string())?;
+    rs274::run(tmp.path())
+}
+
+/// The differential test: for every LinuxCNC fixture and sample, holecomp's holes equal
+/// rs274's drill points, before and after the synthetic rewrite.
+#[test]
+fn rs274_agrees_before_and_after_a_synthetic_rewrite() {
+    if rs274::rs274().is_none() {
+        if std::env::var_os("CI").is_some() {
+            panic!("rs274 is missing under CI: run .ci/install-rs274.sh or set HOLECOMP_RS274");
+        }
+        eprintln!(
+            "notice: rs274 not installed, differential test skipped (bash .ci/install-rs274.sh)"
+        );
+        return;
+    }
+    let programs: Vec<Program> = all_programs().into_iter().filter(Program::is_ngc).collect();
+    assert!(
+        programs.len() >= 10,
+        "only {} LinuxCNC programs",
+        programs.len()
+    );
+    each(
+        "rs274 differential",
+        &programs,
+        |p| p.rel.clone(),
+        |p| {
+            let d = p.dialect();
+            let src = p.src();
+            let before = match holes_ok(p, &src, &d) {
+                Ok(h) => h,
+                Err(e) => return vec![e],
+            };
+            let mut problems = Vec::new();
+            match rs274::run(&p.path) {
+                Ok(canon) => problems.extend(
+                    compare_with_rs274(&before, &canon)
+                        .into_iter()
+                        .map(|s| format!("original: {s}")),
+                ),
+                Err(e) => problems.push(format!("original: {e}")),
+            }
+            let text = match moved_program(p, &src, &d) {
+                Ok((t, _)) => t,
+                Err(e) => {
+                    problems.push(e);
+                    return problems;
+                }
+            };
+            let (after, out) = interp::holes(&text, &d);
+            if out.has_errors() {
+                problems.push("the rewritten program is refused by holecomp".into());
+            }
+            if after.len() != before.len() {
+                problems.push(format!(
+                    "{} holes before the rewrite, {} after",
+                    before.len(),
+                    after.len()
+                ));
+            }
+            match rs274_on(&text) {
+                Ok(canon) => problems.extend(
+                    compare_with_rs274(&after, &canon)
+                        .into_iter()
+                        .map(|s| format!("rewritten: {s}")),
+                ),
+                Err(e) => problems.push(format!("rewritten: {e}")),
+            }
+            if problems.is_empty() {
+                eprintln!(
+                    "rs274 agrees before and after the rewrite: {} ({} holes)",
+                    p.rel,
+                    before.len()
+                );
+            }
+            problems
+        },
+    );
+}
