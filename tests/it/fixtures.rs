@@ -493,3 +493,42 @@ fn rs274_agrees_before_and_after_a_synthetic_rewrite() {
         },
     );
 }
+
+/// Moves every hole of `src` by [`shift`] and returns what is wrong after re-parsing.
+fn round_trip_text(name: &str, src: &str, dialect: &str) -> Vec<String> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, src).unwrap();
+    let p = Program {
+        kind: "regression",
+        name: name.into(),
+        rel: name.into(),
+        csv: path.clone(),
+        path,
+    };
+    assert_eq!(p.dialect().name, dialect);
+    rewrite_round_trip(&p)
+}
+
+/// Found by `random_drilling_programs_round_trip_and_move_exactly`. Fails today
+/// (holecomp bug): the second `G1 Z-8.` is a no-op in the original, but after the
+/// plunge above it is corrected to Z-7.98 it becomes a feed down to Z-8 again, so the
+/// corrected hole is drilled 0.02 mm deeper than its target.
+#[test]
+fn regression_repeated_plunge_redrills_to_the_original_depth() {
+    let src =
+        "G21 G17 G90 G80\nG0 X0. Y0. Z10.\nG1 Z-8. F50.\nG1 Z-8. F50.\nG80 G90 G0 Z10.\nM30\n";
+    let problems = round_trip_text("repeated-plunge.nc", src, "fanuc");
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// Found by the same proptest. Fails today (holecomp bug): a G91 `K2` whose two holes
+/// are at one spot (X0) is rewritten to `K1` without the expanded second block when the
+/// next block is a zero-length `G1 X0.000 Y0.000`: the corrected program has one hole
+/// fewer.
+#[test]
+fn regression_k_repeat_expansion_lost_before_a_zero_plane_move() {
+    let src = "G21 G17 G90 G80\nG0 X0. Y0. Z10.\nG91 G81 X0.000 R-8. Z-4. K2 L2\nG1 X0.000 Y0.000 F100.\nG1 Z-1.609 F50.\nG80 G90 G0 Z10.\nM30\n";
+    let problems = round_trip_text("k-repeat-zero-step.nc", src, "fanuc");
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}

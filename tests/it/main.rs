@@ -2,4 +2,5 @@
 
 mod common;
 mod fixtures;
+mod lexer;
 mod rs274;
