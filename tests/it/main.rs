@@ -1,5 +1,6 @@
 //! The single integration-test binary.
 
+mod cli;
 mod common;
 mod fixtures;
 mod lexer;
