@@ -312,6 +312,13 @@ pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
             outcome.ended_at = Some(pos);
         }
     }
+    if src.iter().all(|b| b.is_ascii_whitespace()) {
+        it.diags.push(
+            Diagnostic::error(0..src.len(), "the program is empty".to_string())
+                .with_help("check that the file was transferred completely"),
+        );
+    }
+    it.diags.sort_by_key(|d| d.range.start);
     outcome.diagnostics = it.diags;
     outcome.holes = it.holes_emitted;
     outcome
@@ -436,6 +443,7 @@ impl Interp<'_> {
         // Check each word and sort out the G and M codes.
         let mut new_motion: Option<Motion> = None;
         let mut has_cycle_code = false;
+        let mut cycle_word: Option<usize> = None;
         let mut machine_coords = false;
         let mut end_after = false;
         let mut axis: [Option<usize>; 3] = [None; 3]; // word index per axis
@@ -487,6 +495,7 @@ impl Interp<'_> {
                     } else if d.cycles.contains(&c) {
                         new_motion = Some(Motion::Cycle(c));
                         has_cycle_code = true;
+                        cycle_word = Some(wi);
                     } else if d.cycle_cancel.contains(&c) {
                         new_motion = Some(Motion::None);
                     } else if d.inch.contains(&c) {
@@ -601,8 +610,9 @@ impl Interp<'_> {
                         "move in machine coordinates in a block of its own",
                     );
                 } else if self.st.plane != 0 {
+                    let at = cycle_word.map_or(first_range.clone(), |wi| tokens[words[wi].tok].range());
                     self.err(
-                        first_range.clone(),
+                        at,
                         format!(
                             "canned cycle {} in G18/G19: only the XY plane (G17) is supported",
                             code_name(b'G', code)
@@ -658,7 +668,11 @@ impl Interp<'_> {
                     if let (Some(x), Some(y), Some(z0), Some(z1)) =
                         (before[0], before[1], before[2], target[2])
                     {
-                        if z1 < z0 {
+                        // A feed that does not rise, right after a plunge at this XY,
+                        // belongs to that hole (it deepens it, or repeats its depth).
+                        let continues =
+                            matches!(self.st.last_plunge, Some((_, xy)) if xy == [x, y]);
+                        if z1 < z0 || (continues && z1 <= z0) {
                             match self.st.last_plunge {
                                 Some((i, xy)) if xy == [x, y] => extends = Some((i, z1)),
                                 _ => {

@@ -234,7 +234,9 @@ impl Ctx {
 }
 
 struct PlaneMove {
-    range: Range<usize>,
+    /// The patches this block made (indices into `Rewriter::patches`; later blocks'
+    /// patches come after them, so removing them shifts nothing that is remembered).
+    patches: Range<usize>,
     insert_at: usize,
     slots: [Option<Slot>; 3],
     incremental: bool,
@@ -369,6 +371,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         }
         let mut ins = String::new();
         let sib = Self::sibling(&ctx.slots);
+        let first_patch = self.patches.len();
         for a in 0..3 {
             let slot = ctx.slots[a].clone();
             match (&slot, v.after[a]) {
@@ -417,7 +420,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         self.flush(ctx.insert_at, ins);
         if plane_move && motion != Motion::Arc {
             self.plane = Some(PlaneMove {
-                range: v.start..ctx.block_end,
+                patches: first_patch..self.patches.len(),
                 insert_at: ctx.insert_at,
                 slots: [
                     ctx.slots[0].clone(),
@@ -452,8 +455,8 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             );
             return false;
         };
-        self.patches
-            .retain(|p| !(p.range.start >= pm.range.start && p.range.end <= pm.range.end));
+        self.patches.drain(pm.patches.clone());
+        let first_patch = self.patches.len();
         let mut ins = String::new();
         let sib = Self::sibling(&pm.slots);
         for a in 0..3 {
@@ -487,6 +490,8 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         }
         self.flush(pm.insert_at, ins);
+        let mut pm = pm;
+        pm.patches = first_patch..self.patches.len();
         self.plane = Some(pm);
         true
     }

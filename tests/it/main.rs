@@ -1,3 +1,8 @@
+//! The single integration-test binary.
+
+mod cli;
 mod common;
 mod correct;
+mod fixtures;
+mod lexer;
 mod rs274;
