@@ -389,7 +389,13 @@ impl Interp<'_> {
                 TokenKind::Ident => {
                     self.seen_content = true;
                     let name = String::from_utf8_lossy(t.bytes(src)).to_ascii_uppercase();
-                    if name == "MCALL" && !d.calls.is_empty() {
+                    let assigned = tokens
+                        .get(ti + 1)
+                        .is_some_and(|n| n.kind == TokenKind::Assign);
+                    if assigned {
+                        // `RPL=30`, `VAR=1`: a named value, judged with its instruction
+                        // (a refused frame, or a plain variable assignment).
+                    } else if name == "MCALL" && !d.calls.is_empty() {
                         mcall_here = true;
                     } else if let Some(ci) = d.calls.iter().position(|c| c.name == name) {
                         match tokens.get(ti + 1) {
@@ -610,7 +616,8 @@ impl Interp<'_> {
                         "move in machine coordinates in a block of its own",
                     );
                 } else if self.st.plane != 0 {
-                    let at = cycle_word.map_or(first_range.clone(), |wi| tokens[words[wi].tok].range());
+                    let at =
+                        cycle_word.map_or(first_range.clone(), |wi| tokens[words[wi].tok].range());
                     self.err(
                         at,
                         format!(
@@ -715,6 +722,8 @@ impl Interp<'_> {
                 start,
                 line,
                 motion_done.is_some() && has_axis,
+                (if axis[0].is_none() { inherit::X } else { 0 })
+                    | (if axis[1].is_none() { inherit::Y } else { 0 }),
                 holes,
                 &first_range,
             );
@@ -731,11 +740,19 @@ impl Interp<'_> {
             );
         }
 
-        let call_view = self.st.mcall.as_ref().map(|c| CallView {
-            call: c.call,
-            args: c.args.clone(),
-            here: call_here.is_some(),
-        });
+        // The call that drills here: one written in this block, else the modal one.
+        let call_view = match call_here {
+            Some((ci, ai)) => Some(CallView {
+                call: ci,
+                args: tokens[ai].range(),
+                here: true,
+            }),
+            None => self.st.mcall.as_ref().map(|c| CallView {
+                call: c.call,
+                args: c.args.clone(),
+                here: false,
+            }),
+        };
         let view = BlockView {
             src,
             tokens,
@@ -806,10 +823,14 @@ impl Interp<'_> {
         let name = code_name(b'G', code);
         let value = |wi: Option<usize>| wi.and_then(|i| words[i].num.as_ref().map(|n| n.value));
         let wrange = |wi: usize| tokens[words[wi].tok].range();
+        // The series starts here unless an earlier block of it drilled; a refused block
+        // leaves no state behind.
         let series_start = self.st.initial_level.is_none();
-        if series_start {
-            self.st.initial_level = self.st.pos[2];
-        }
+        let initial_level = if series_start {
+            self.st.pos[2]
+        } else {
+            self.st.initial_level
+        };
         let mut inherited = 0;
         let z_raw = match value(axis[2]) {
             Some(v) => v,
@@ -868,7 +889,7 @@ impl Interp<'_> {
         if self.st.incremental {
             let b = match self.d.incremental_r {
                 IncrementalR::BlockStart => self.st.pos[2],
-                IncrementalR::InitialLevel => self.st.initial_level,
+                IncrementalR::InitialLevel => initial_level,
             };
             let Some(b) = b else {
                 self.err(
@@ -935,12 +956,13 @@ impl Interp<'_> {
         } else {
             match self.d.incremental_r {
                 IncrementalR::BlockStart => old,
-                IncrementalR::InitialLevel => self.st.initial_level.map(|z| z.max(r_abs)).or(old),
+                IncrementalR::InitialLevel => initial_level.map(|z| z.max(r_abs)).or(old),
             }
         };
         if repeat > 0 {
             self.st.pos = [Some(x), Some(y), clear];
         }
+        self.st.initial_level = initial_level;
         self.st.cycle_z = Some(z_raw);
         self.st.cycle_r = Some(r_raw);
         self.st.last_plunge = None;
@@ -965,6 +987,7 @@ impl Interp<'_> {
         start: usize,
         line: u32,
         moved: bool,
+        inherited: u8,
         holes: &mut Vec<DrillPoint>,
         first_range: &std::ops::Range<usize>,
     ) {
@@ -1017,7 +1040,7 @@ impl Interp<'_> {
                         start,
                         CycleId::Call(c.call),
                         [x, y, c.depth, c.rfp + c.sdis],
-                        0,
+                        inherited,
                         0,
                     );
                 }

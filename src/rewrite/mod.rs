@@ -140,6 +140,7 @@ pub fn rewrite(
         c_cycle_r: None,
         c_initial: None,
         plane: None,
+        in_hole: None,
         last_explicit: None,
         call_dz: 0.0,
         units: dialect.initial_units,
@@ -149,8 +150,12 @@ pub fn rewrite(
     let mut diagnostics = out.diagnostics;
     diagnostics.append(&mut rw.diags);
     diagnostics.sort_by_key(|d| d.range.start);
+    // A refused program is never rewritten: no half-right patches leave this function.
+    let refused = diagnostics
+        .iter()
+        .any(|d| d.severity == crate::syntax::Severity::Error);
     Rewrite {
-        patches: rw.patches,
+        patches: if refused { Vec::new() } else { rw.patches },
         diagnostics,
         holes: out.holes,
     }
@@ -258,6 +263,9 @@ struct Rewriter<'d, F> {
     c_cycle_r: Option<f64>,
     c_initial: Option<f64>,
     plane: Option<PlaneMove>,
+    /// The tool is inside an explicit hole that moved: (tool-axis shift, the Z its
+    /// plunge started from).
+    in_hole: Option<(f64, f64)>,
     last_explicit: Option<(usize, f64)>,
     /// The tool-axis shift the corrected program's modal drilling call carries.
     call_dz: f64,
@@ -356,6 +364,44 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         let tol = self.tol();
         let before_c = self.cpos;
         let plane_move = ctx.slots[0].is_some() || ctx.slots[1].is_some();
+        if let Some((dz, r0)) = self.in_hole {
+            let inside = |z: Option<f64>| z.is_some_and(|z| z < r0 - tol);
+            if plane_move && inside(v.before[2]) {
+                self.diags.push(
+                    Diagnostic::error(v.start..ctx.block_end, "a move in the plane inside a corrected hole (below the height its plunge started from) would cut sideways from the moved hole".to_string())
+                        .with_help("retract along Z before moving in X or Y"),
+                );
+                return;
+            }
+            if !plane_move && inside(v.after[2]) {
+                // Still in the hole: a Z move there follows the hole's tool-axis shift.
+                let (Some(orig), Some(c)) = (v.after[2], before_c[2]) else {
+                    return;
+                };
+                let mut ins = String::new();
+                let sib = Self::sibling(&ctx.slots);
+                let value = if v.incremental {
+                    orig + dz - c
+                } else {
+                    orig + dz
+                };
+                let w = self.put(
+                    b'Z',
+                    ctx.slots[2].as_ref(),
+                    value,
+                    None,
+                    true,
+                    &mut ins,
+                    ctx.spaced,
+                    ctx.lower,
+                    sib,
+                );
+                self.cpos[2] = Some(if v.incremental { c + w } else { w });
+                self.flush(ctx.insert_at, ins);
+                return;
+            }
+            self.in_hole = None;
+        }
         if motion == Motion::Arc {
             for a in 0..2 {
                 if let (Some(c), Some(o)) = (before_c[a], v.before[a]) {
@@ -449,6 +495,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             return true;
         }
         let Some(pm) = self.plane.take() else {
+            if !self.diags.is_empty() {
+                // An earlier refusal (a refused plane move) explains this one.
+                return false;
+            }
             self.diags.push(
                 Diagnostic::error(v.start..v.tokens.last().map_or(v.start, |t| t.end as usize), "this hole's position was not reached by a positioning move that holecomp can correct".to_string())
                     .with_help("position with G0 X.. Y.. in the block before the plunge"),
@@ -573,6 +623,12 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         };
         self.cpos[2] = w;
         self.last_explicit = Some((h.index, t.z - h.z));
+        let moved = (t.x - h.x)
+            .abs()
+            .max((t.y - h.y).abs())
+            .max((t.z - h.z).abs())
+            >= self.tol();
+        self.in_hole = if moved { Some((t.z - h.z, h.r)) } else { None };
     }
 
     /// Writes one canned-cycle hole into a block (`slots` from its text; empty for an
@@ -698,6 +754,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
     fn cycle_block(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
         let Some(exec) = &v.cycle else { return };
         self.plane = None;
+        self.in_hole = None;
         if exec.series_start {
             self.c_initial = self.cpos[2];
         }

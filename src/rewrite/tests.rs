@@ -167,3 +167,16 @@ fn overlapping_patches_are_refused() {
     ];
     assert!(apply(b"hello", &p).is_err());
 }
+
+/// Found by the near-G-code proptest: a Sinumerik drilling call in a block that also
+/// moves must leave the identity rewrite byte-identical.
+#[test]
+fn regression_identity_with_call_and_move_in_one_block() {
+    for src in [
+        "X0\nY0CYCLE81(10,0,2,-5,)X1\ny0ff",
+        "X0\nY0CYCLE81(10,0,2,-5,)X1\ny0\n",
+    ] {
+        let rw = rewrite(src.as_bytes(), &dialect("sinumerik"), Target::of);
+        assert!(rw.patches.is_empty(), "{src:?}: {:?}", rw.patches);
+    }
+}

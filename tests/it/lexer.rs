@@ -281,6 +281,17 @@ fn moved_holes_land_on_target(src: &[u8]) -> Result<(), TestCaseError> {
             continue;
         }
         let rw = rewrite(src, &d, |h| Target::moved(h, crate::common::shift(h)));
+        // The one refusal a random drilling program may honestly earn: moving sideways
+        // at the bottom of a hole that the correction moved.
+        if rw.has_errors()
+            && rw
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == holecomp::syntax::Severity::Error)
+                .all(|d| d.message.contains("inside a corrected hole"))
+        {
+            continue;
+        }
         prop_assert!(
             !rw.has_errors(),
             "{}: rewrite refused: {:?}",
