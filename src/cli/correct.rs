@@ -92,12 +92,23 @@ pub struct Planned {
     /// The summary line(s) for standard error.
     pub summary: String,
     /// A short JSON value for batch mode.
-    #[allow(dead_code)] // read by `batch`
     pub json: serde_json::Value,
 }
 
-/// Reads, fits, corrects and renders; writes nothing.
+/// Reads, fits, corrects and renders; writes nothing. The diagnostics of a refused
+/// program are printed to standard error.
 pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failure> {
+    plan_with(args, out_dir, false)
+}
+
+/// [`plan`], but with `capture` the diagnostics of a refused program are appended to
+/// the failure message (after its first line) instead of printed: for batch mode, where
+/// programs run in parallel and each failure must stay in one piece.
+pub fn plan_with(
+    args: &CorrectArgs,
+    out_dir: Option<&Path>,
+    capture: bool,
+) -> Result<Planned, Failure> {
     let path = &args.program;
     let src = read_program(path)?;
     let d = dialect_for(path, args.dialect.as_deref())?;
@@ -117,11 +128,22 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
     let corrected = match job::correct(&src, &d, &side, &models, args.force) {
         Ok(c) => c,
         Err(Refusal::Program(diags)) => {
-            print_diagnostics(path, &src, &diags);
-            return Err(Failure(format!(
+            let mut msg = format!(
                 "{}: the program was refused; nothing was written",
                 path.display()
-            )));
+            );
+            if capture {
+                msg.push('\n');
+                msg.push_str(&holecomp::render::diagnostics(
+                    &path.display().to_string(),
+                    &src,
+                    &diags,
+                    50,
+                ));
+            } else {
+                print_diagnostics(path, &src, &diags);
+            }
+            return Err(Failure(msg));
         }
         Err(e) => {
             return Err(Failure(format!(
@@ -207,6 +229,8 @@ pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failu
         "mean_correction": holecomp::report::round6(s.mean_correction),
         "flagged": s.flagged,
         "units": s.units,
+        "reports": reports.iter().map(|(r, _)| r.display().to_string()).collect::<Vec<_>>(),
+        "warnings": corrected.warnings.iter().map(|w| w.message.clone()).collect::<Vec<_>>(),
     });
     let _ = args.color;
     Ok(Planned {

@@ -1,5 +1,6 @@
 //! Argument parsing and the commands.
 
+mod batch;
 mod correct;
 
 use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
@@ -95,6 +96,9 @@ enum Command {
     /// The main job: read PROGRAM and its sidecar, fit the models, write the corrected
     /// program and the reports
     Correct(CorrectArgs),
+    /// `correct` for many programs (files, or folders searched recursively), in parallel:
+    /// a failure fails only its program, the others are written; a summary at the end
+    Batch(batch::BatchArgs),
     /// Fit the models of a sidecar alone and print the fit report
     Fit {
         /// The sidecar (`*.holecomp.toml`)
@@ -146,6 +150,7 @@ pub fn main() -> i32 {
         } => holes(&program, format, dialect.as_deref()),
         Command::Check { program, dialect } => check(&program, dialect.as_deref()),
         Command::Correct(args) => correct::run(&args),
+        Command::Batch(args) => batch::run(&args),
         Command::Fit {
             sidecar,
             format,
