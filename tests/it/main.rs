@@ -1,5 +1,6 @@
 //! The single integration-test binary.
 
+mod batch;
 mod cli;
 mod common;
 mod correct;
