@@ -351,3 +351,14 @@ proptest! {
         moved_holes_land_on_target(src.as_bytes())?;
     }
 }
+
+/// Found by `near_gcode_round_trips_and_never_panics`. Fails today (holecomp bug): on
+/// this Sinumerik input the identity rewrite (`Target::of`) inserts ` x1.000` after
+/// `x1`, so "no correction" is not byte-identical.
+#[test]
+fn regression_identity_rewrite_inserts_a_word_after_a_sinumerik_call() {
+    let src = b"X0I.y0\nCYCLE81(10,0,2,-5,)x1\ny0I";
+    let d = Dialect::builtin("sinumerik").unwrap();
+    let rw = rewrite(src, &d, Target::of);
+    assert!(rw.patches.is_empty(), "{:?}", rw.patches);
+}
