@@ -120,8 +120,20 @@ pub struct CycleExec {
     pub r_base: f64,
     /// The repeat count.
     pub repeat: u32,
+    /// G99 in force: the tool returns to the R plane (else to the initial level).
+    pub retract_r: bool,
     /// X and Y increment per repeat (incremental mode), else zero.
     pub step: [f64; 2],
+}
+
+/// Source bytes shown in a message; converted only when a message is written, so the
+/// hot path allocates nothing for words that are fine.
+struct Lossy<'a>(&'a [u8]);
+
+impl std::fmt::Display for Lossy<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&String::from_utf8_lossy(self.0))
+    }
 }
 
 /// A position: each axis known or not.
@@ -460,7 +472,7 @@ impl Interp<'_> {
         for wi in 0..words.len() {
             let w = &words[wi];
             let r = tokens[w.tok].range();
-            let text = String::from_utf8_lossy(&src[r.clone()]).to_string();
+            let text = Lossy(&src[r.clone()]);
             let letter = w.letter;
             if !d.letters[letter as usize] {
                 self.err(
@@ -973,6 +985,7 @@ impl Interp<'_> {
             z: z_abs,
             r_base: base,
             repeat,
+            retract_r: self.st.retract_r,
             step,
         });
     }

@@ -208,12 +208,12 @@ impl Ctx {
                 _ => {}
             }
         }
-        let content = v
+        let insert_at = v
             .tokens
             .iter()
-            .filter(|t| matches!(t.kind, TokenKind::Word | TokenKind::Ident | TokenKind::Args))
-            .collect::<Vec<_>>();
-        let insert_at = content.last().map_or(v.start, |t| t.end as usize);
+            .rev()
+            .find(|t| matches!(t.kind, TokenKind::Word | TokenKind::Ident | TokenKind::Args))
+            .map_or(v.start, |t| t.end as usize);
         // Words are separated by spaces unless the block packs two or more words tightly.
         let spaced = v
             .tokens
@@ -276,8 +276,10 @@ struct Rewriter<'d, F> {
 const LETTERS: [u8; 4] = [b'X', b'Y', b'Z', b'R'];
 
 impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+    /// Half a unit of the controller's resolution (plus float noise): two positions this
+    /// close are the same machine position, whichever way a written value rounded.
     fn tol(&self) -> f64 {
-        0.5 * 10f64.powi(-(self.d.min_decimals(self.units) as i32))
+        0.5 * 10f64.powi(-(self.d.min_decimals(self.units) as i32)) + 1e-9
     }
 
     fn dec(&self) -> usize {
@@ -422,26 +424,46 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             let slot = ctx.slots[a].clone();
             match (&slot, v.after[a]) {
                 (Some(s), Some(orig)) => {
-                    if v.incremental {
-                        match before_c[a] {
-                            Some(c) => {
-                                let w = self.put(
-                                    LETTERS[a],
-                                    Some(s),
-                                    orig - c,
-                                    None,
-                                    false,
-                                    &mut ins,
-                                    ctx.spaced,
-                                    ctx.lower,
-                                    sib,
-                                );
-                                self.cpos[a] = Some(c + w);
+                    let mut goal = orig;
+                    if a == 2 && motion == Motion::Feed && !plane_move {
+                        // A Z feed that does not plunge in the original never plunges in
+                        // the corrected program (it would drill a hole nobody asked for).
+                        if let (Some(c), Some(from)) = (before_c[2], v.before[2]) {
+                            if orig >= from && goal < c - tol {
+                                goal = c;
                             }
-                            None => self.cpos[a] = None,
                         }
-                    } else {
-                        self.cpos[a] = Some(s.value);
+                    }
+                    match (v.incremental, before_c[a]) {
+                        (true, Some(c)) => {
+                            let w = self.put(
+                                LETTERS[a],
+                                Some(s),
+                                goal - c,
+                                None,
+                                false,
+                                &mut ins,
+                                ctx.spaced,
+                                ctx.lower,
+                                sib,
+                            );
+                            self.cpos[a] = Some(c + w);
+                        }
+                        (true, None) => self.cpos[a] = None,
+                        (false, _) => {
+                            let w = self.put(
+                                LETTERS[a],
+                                Some(s),
+                                goal,
+                                None,
+                                false,
+                                &mut ins,
+                                ctx.spaced,
+                                ctx.lower,
+                                sib,
+                            );
+                            self.cpos[a] = Some(w);
+                        }
                     }
                 }
                 (Some(_), None) | (None, None) => self.cpos[a] = None,
@@ -754,12 +776,21 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
     fn cycle_block(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
         let Some(exec) = &v.cycle else { return };
         self.plane = None;
-        self.in_hole = None;
+        if let Some((_, r0)) = self.in_hole.take() {
+            if v.before[2].is_some_and(|z| z < r0 - self.tol()) {
+                // The cycle's first move is a rapid in the plane at the current height.
+                self.diags.push(
+                    Diagnostic::error(v.start..ctx.block_end, "a canned cycle starts inside a corrected hole (below the height its plunge started from): its first move would cut sideways".to_string())
+                        .with_help("retract along Z before the cycle"),
+                );
+                return;
+            }
+        }
         if exec.series_start {
             self.c_initial = self.cpos[2];
         }
         let tol = self.tol();
-        let retract_r = v.after[2].is_some_and(|z| (z - exec.r).abs() < 1e-9);
+        let retract_r = exec.retract_r;
         if v.holes.is_empty() {
             // K0: the block stores cycle data only.
             if let Some(s) = &ctx.slots[2] {

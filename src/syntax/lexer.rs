@@ -69,6 +69,18 @@ fn digits(i: &[u8]) -> IResult<&[u8], &[u8]> {
 /// when `spaces_inside` is set. `end` bounds the search (the line end). Returns `None`
 /// when there is no digit.
 pub fn number_at(src: &[u8], start: usize, end: usize, spaces_inside: bool) -> Option<Number> {
+    scan_number(src, start, end, spaces_inside, true)
+}
+
+/// Like [`number_at`]; with `parse` false the value is left at zero (the lexer only
+/// needs where a number ends, and the interpreter parses it once).
+fn scan_number(
+    src: &[u8],
+    start: usize,
+    end: usize,
+    spaces_inside: bool,
+    parse: bool,
+) -> Option<Number> {
     let mut i = start;
     let skip = |i: &mut usize| {
         if spaces_inside {
@@ -147,7 +159,7 @@ pub fn number_at(src: &[u8], start: usize, end: usize, spaces_inside: bool) -> O
     // The buffer holds only ASCII digits, a sign and a point.
     let text = std::str::from_utf8(&buf[..n]).ok()?;
     // Rust's float syntax accepts `.5`, `5.` and `-.5` as written.
-    let value: f64 = text.parse().ok()?;
+    let value: f64 = if parse { text.parse().ok()? } else { 0.0 };
     Some(Number {
         value,
         range: start..last,
@@ -238,7 +250,7 @@ impl Lexer<'_, '_> {
             b'#' => Some(self.param_end(i)),
             b'[' => self.balanced(i, b'[', b']'),
             b'0'..=b'9' | b'.' | b'+' | b'-' => {
-                let n = number_at(src, i, self.end, self.opts.spaces_in_words)?;
+                let n = scan_number(src, i, self.end, self.opts.spaces_in_words, false)?;
                 let e = n.range.end;
                 Some(e)
             }
@@ -367,7 +379,7 @@ impl Lexer<'_, '_> {
                     self.push(TokenKind::ProgramNumber, start, i);
                 }
                 b'0'..=b'9' | b'.' | b'+' | b'-' => {
-                    match number_at(src, i, self.end, self.opts.spaces_in_words) {
+                    match scan_number(src, i, self.end, self.opts.spaces_in_words, false) {
                         Some(n) => {
                             i = n.range.end;
                             if i < self.end && (src[i] == b'.' || src[i].is_ascii_digit()) {

@@ -281,14 +281,20 @@ fn moved_holes_land_on_target(src: &[u8]) -> Result<(), TestCaseError> {
             continue;
         }
         let rw = rewrite(src, &d, |h| Target::moved(h, crate::common::shift(h)));
-        // The one refusal a random drilling program may honestly earn: moving sideways
-        // at the bottom of a hole that the correction moved.
+        // The refusals a random drilling program may honestly earn: moving sideways (a
+        // plane move, or a cycle's first rapid) at the bottom of a hole that the
+        // correction moved, an arc starting where a moved hole left the tool, or a plunge
+        // whose position an arc (not a positioning move) reached.
         if rw.has_errors()
             && rw
                 .diagnostics
                 .iter()
                 .filter(|d| d.severity == holecomp::syntax::Severity::Error)
-                .all(|d| d.message.contains("inside a corrected hole"))
+                .all(|d| {
+                    d.message.contains("corrected hole")
+                        || d.message
+                            .contains("positioning move that holecomp can correct")
+                })
         {
             continue;
         }
