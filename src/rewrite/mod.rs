@@ -145,6 +145,10 @@ pub fn rewrite(
         call_dz: 0.0,
         units: dialect.initial_units,
         newline: first_newline(src),
+        tol_mm_inch: (
+            half_unit(dialect, crate::units::Units::Mm),
+            half_unit(dialect, crate::units::Units::Inch),
+        ),
     };
     let out = interp::run(src, dialect, &mut rw);
     let mut diagnostics = out.diagnostics;
@@ -159,6 +163,11 @@ pub fn rewrite(
         diagnostics,
         holes: out.holes,
     }
+}
+
+/// Half a unit of the controller's resolution in `u`, plus float noise.
+fn half_unit(d: &Dialect, u: crate::units::Units) -> f64 {
+    0.5 * 10f64.powi(-(d.min_decimals(u) as i32)) + 1e-9
 }
 
 /// The line end the file uses first (`\n` when it has none).
@@ -271,6 +280,8 @@ struct Rewriter<'d, F> {
     call_dz: f64,
     units: crate::units::Units,
     newline: String,
+    /// [`Rewriter::tol`] in mm and in inch, computed once.
+    tol_mm_inch: (f64, f64),
 }
 
 const LETTERS: [u8; 4] = [b'X', b'Y', b'Z', b'R'];
@@ -279,7 +290,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
     /// Half a unit of the controller's resolution (plus float noise): two positions this
     /// close are the same machine position, whichever way a written value rounded.
     fn tol(&self) -> f64 {
-        0.5 * 10f64.powi(-(self.d.min_decimals(self.units) as i32)) + 1e-9
+        match self.units {
+            crate::units::Units::Mm => self.tol_mm_inch.0,
+            crate::units::Units::Inch => self.tol_mm_inch.1,
+        }
     }
 
     fn dec(&self) -> usize {

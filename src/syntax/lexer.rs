@@ -82,84 +82,75 @@ fn scan_number(
     parse: bool,
 ) -> Option<Number> {
     let mut i = start;
-    let skip = |i: &mut usize| {
-        if spaces_inside {
-            if let Ok((rest, _)) = spaces(&src[*i..end]) {
-                *i = end - rest.len();
-            }
-        }
-    };
-    let mut buf = [0u8; 64];
-    let mut n = 0;
     let mut sign = None;
+    let skip_spaces = |mut j: usize| {
+        while j < end && (src[j] == b' ' || src[j] == b'\t') {
+            j += 1;
+        }
+        j
+    };
     if i < end && (src[i] == b'+' || src[i] == b'-') {
         sign = Some(src[i]);
-        if src[i] == b'-' {
-            buf[0] = b'-';
-            n = 1;
-        }
         i += 1;
-        skip(&mut i);
-    }
-    let mut int_digits = 0;
-    let mut frac_digits = 0;
-    let mut has_point = false;
-    let mut last = i;
-    let mut has_spaces = false;
-    loop {
-        let before = i;
-        match digits(&src[i..end]) {
-            Ok((rest, d)) => {
-                let k = d.len();
-                if n + k >= buf.len() {
-                    return None;
-                }
-                buf[n..n + k].copy_from_slice(d);
-                n += k;
-                if has_point {
-                    frac_digits += k;
-                } else {
-                    int_digits += k;
-                }
-                i = end - rest.len();
-                last = i;
-            }
-            Err(_) => {
-                if !has_point && i < end && src[i] == b'.' {
-                    has_point = true;
-                    if n + 1 >= buf.len() {
-                        return None;
-                    }
-                    buf[n] = b'.';
-                    n += 1;
-                    i += 1;
-                    last = i;
-                } else {
-                    break;
-                }
-            }
+        if spaces_inside {
+            i = skip_spaces(i);
         }
-        let at = i;
-        skip(&mut i);
-        if i != at {
+    }
+    let (mut int_digits, mut frac_digits) = (0usize, 0usize);
+    let mut has_point = false;
+    let mut has_spaces = false;
+    let mut mantissa: u64 = 0;
+    let mut last = i;
+    while i < end {
+        let b = src[i];
+        if b.is_ascii_digit() {
+            if int_digits + frac_digits < 19 {
+                mantissa = mantissa * 10 + u64::from(b - b'0');
+            }
+            if has_point {
+                frac_digits += 1;
+            } else {
+                int_digits += 1;
+            }
+            i += 1;
+            last = i;
+        } else if b == b'.' && !has_point {
+            has_point = true;
+            i += 1;
+            last = i;
+        } else if spaces_inside && (b == b' ' || b == b'\t') {
             // Spaces count as inside the number only when more of it follows.
-            let more = i < end && (src[i].is_ascii_digit() || (src[i] == b'.' && !has_point));
-            if !more {
+            let j = skip_spaces(i);
+            if j < end && (src[j].is_ascii_digit() || (src[j] == b'.' && !has_point)) {
+                has_spaces = true;
+                i = j;
+            } else {
                 break;
             }
-            has_spaces = true;
-        }
-        if i == before {
+        } else {
             break;
         }
     }
-    if int_digits + frac_digits == 0 {
+    let digits = int_digits + frac_digits;
+    if digits == 0 || digits > 60 {
         return None;
     }
-    // The buffer holds only ASCII digits, a sign and a point.
-    let text = std::str::from_utf8(&buf[..n]).ok()?;
-    // Rust's float syntax accepts `.5`, `5.` and `-.5` as written.
-    let value: f64 = if parse { text.parse().ok()? } else { 0.0 };
+    let value = if !parse {
+        0.0
+    } else if digits <= 15 && frac_digits < POW10.len() {
+        // Mantissa and power of ten are exact in an f64, so one division rounds
+        // correctly (Clinger's fast path).
+        mantissa as f64 / POW10[frac_digits]
+    } else {
+        // Rust's float syntax accepts `.5` and `5.` as written.
+        let text: String = src[start..last]
+            .iter()
+            .filter(|b| b.is_ascii_digit() || **b == b'.')
+            .map(|&b| b as char)
+            .collect();
+        text.parse::<f64>().ok()?
+    };
+    let value = if sign == Some(b'-') { -value } else { value };
     Some(Number {
         value,
         range: start..last,
@@ -170,6 +161,12 @@ fn scan_number(
         has_spaces,
     })
 }
+
+/// Powers of ten that are exact in an f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
 
 fn line_end(src: &[u8], pos: usize) -> usize {
     memchr_newline(&src[pos..]).map_or(src.len(), |k| pos + k)
@@ -310,8 +307,8 @@ impl Lexer<'_, '_> {
             let start = i;
             match b {
                 b' ' | b'\t' => {
-                    while i < self.end && is_space(src[i]) {
-                        i += 1;
+                    if let Ok((rest, _)) = spaces(&src[i..self.end]) {
+                        i = self.end - rest.len();
                     }
                     self.push(TokenKind::Space, start, i);
                     continue;
@@ -372,9 +369,8 @@ impl Lexer<'_, '_> {
                     self.push(TokenKind::Assign, start, i);
                 }
                 b':' if i + 1 < self.end && src[i + 1].is_ascii_digit() => {
-                    i += 1;
-                    while i < self.end && src[i].is_ascii_digit() {
-                        i += 1;
+                    if let Ok((rest, _)) = digits(&src[i + 1..self.end]) {
+                        i = self.end - rest.len();
                     }
                     self.push(TokenKind::ProgramNumber, start, i);
                 }
