@@ -391,29 +391,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
             if !plane_move && inside(v.after[2]) {
                 // Still in the hole: a Z move there follows the hole's tool-axis shift.
-                let (Some(orig), Some(c)) = (v.after[2], before_c[2]) else {
-                    return;
-                };
-                let mut ins = String::new();
-                let sib = Self::sibling(&ctx.slots);
-                let value = if v.incremental {
-                    orig + dz - c
-                } else {
-                    orig + dz
-                };
-                let w = self.put(
-                    b'Z',
-                    ctx.slots[2].as_ref(),
-                    value,
-                    None,
-                    true,
-                    &mut ins,
-                    ctx.spaced,
-                    ctx.lower,
-                    sib,
-                );
-                self.cpos[2] = Some(if v.incremental { c + w } else { w });
-                self.flush(ctx.insert_at, ins);
+                if let Some(orig) = v.after[2] {
+                    self.z_to(v, ctx, orig + dz);
+                }
                 return;
             }
             self.in_hole = None;
@@ -582,45 +562,51 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         true
     }
 
-    fn explicit(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
+    /// Writes the absolute Z `desired` into the block's Z word: as is in G90, from the
+    /// corrected position in G91.
+    fn z_to(&mut self, v: &BlockView<'_>, ctx: &Ctx, desired: f64) {
         let sib = Self::sibling(&ctx.slots);
         let mut ins = String::new();
+        let slot = ctx.slots[2].clone();
+        let (spaced, lower) = (ctx.spaced, ctx.lower);
+        let w = match (v.incremental, self.cpos[2]) {
+            (true, Some(b)) => Some(
+                b + self.put(
+                    b'Z',
+                    slot.as_ref(),
+                    desired - b,
+                    None,
+                    true,
+                    &mut ins,
+                    spaced,
+                    lower,
+                    sib,
+                ),
+            ),
+            (true, None) => None,
+            (false, _) => Some(self.put(
+                b'Z',
+                slot.as_ref(),
+                desired,
+                None,
+                true,
+                &mut ins,
+                spaced,
+                lower,
+                sib,
+            )),
+        };
+        self.flush(ctx.insert_at, ins);
+        self.cpos[2] = w;
+    }
+
+    fn explicit(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
         if let Some((idx, z)) = v.extends {
             let dz = match self.last_explicit {
                 Some((i, dz)) if i == idx => dz,
                 _ => 0.0,
             };
-            let desired = z + dz;
-            let slot = ctx.slots[2].clone();
-            let before = self.cpos[2];
-            let w = if v.incremental {
-                before.map(|b| {
-                    b + self.put(
-                        b'Z',
-                        slot.as_ref(),
-                        desired - b,
-                        None,
-                        false,
-                        &mut ins,
-                        ctx.spaced,
-                        ctx.lower,
-                        sib,
-                    )
-                })
-            } else {
-                Some(self.put(
-                    b'Z',
-                    slot.as_ref(),
-                    desired,
-                    None,
-                    false,
-                    &mut ins,
-                    ctx.spaced,
-                    ctx.lower,
-                    sib,
-                ))
-            };
-            self.cpos[2] = w;
+            self.z_to(v, ctx, z + dz);
             return;
         }
         let Some(h) = v.holes.first() else { return };
@@ -628,36 +614,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         if !self.reposition([t.x, t.y], v) {
             return;
         }
-        let slot = ctx.slots[2].clone();
-        let before = self.cpos[2];
-        let w = if v.incremental {
-            before.map(|b| {
-                b + self.put(
-                    b'Z',
-                    slot.as_ref(),
-                    t.z - b,
-                    None,
-                    false,
-                    &mut ins,
-                    ctx.spaced,
-                    ctx.lower,
-                    sib,
-                )
-            })
-        } else {
-            Some(self.put(
-                b'Z',
-                slot.as_ref(),
-                t.z,
-                None,
-                false,
-                &mut ins,
-                ctx.spaced,
-                ctx.lower,
-                sib,
-            ))
-        };
-        self.cpos[2] = w;
+        self.z_to(v, ctx, t.z);
         self.last_explicit = Some((h.index, t.z - h.z));
         let moved = (t.x - h.x)
             .abs()
