@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 
 /// Report formats `--report-ext` accepts (those `Report::render_for` renders).
-const REPORT_EXTS: &[&str] = &["diff", "patch", "md", "json", "csv"];
+const REPORT_EXTS: &[&str] = &["diff", "patch", "md", "html", "json", "csv"];
 
 /// Options of `batch`.
 #[derive(clap::Args, Debug, Clone)]
@@ -241,6 +241,7 @@ pub fn plan_jobs(args: &BatchArgs) -> Result<Vec<Job>, Failure> {
                 sidecar: args.sidecar.clone(),
                 output: Some(output),
                 report: reports,
+                print_diff: false,
                 dialect: args.dialect.clone(),
                 force: args.force,
                 quiet: true,

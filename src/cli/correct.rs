@@ -93,6 +93,8 @@ pub struct Planned {
     pub summary: String,
     /// A short JSON value for batch mode.
     pub json: serde_json::Value,
+    /// The diff for standard output (`--print-diff`), coloured per `--color`.
+    pub diff: Option<String>,
 }
 
 /// Reads, fits, corrects and renders; writes nothing. The diagnostics of a refused
@@ -110,6 +112,12 @@ pub fn plan_with(
     capture: bool,
 ) -> Result<Planned, Failure> {
     let path = &args.program;
+    if args.print_diff && args.output.as_deref().is_some_and(|o| o.as_os_str() == "-") {
+        return Err(Failure(format!(
+            "{}: --print-diff and -o - would both write to standard output; write the program to a file, or the diff with --report FILE.diff",
+            path.display()
+        )));
+    }
     let src = read_program(path)?;
     let d = dialect_for(path, args.dialect.as_deref())?;
     let sidecar_path = args
@@ -232,13 +240,22 @@ pub fn plan_with(
         "reports": reports.iter().map(|(r, _)| r.display().to_string()).collect::<Vec<_>>(),
         "warnings": corrected.warnings.iter().map(|w| w.message.clone()).collect::<Vec<_>>(),
     });
-    let _ = args.color;
+    let diff = args.print_diff.then(|| {
+        let color = match args.color {
+            ColorWhen::Always => Color::Always,
+            ColorWhen::Never => Color::Never,
+            ColorWhen::Auto if std::io::stdout().is_terminal() => Color::Always,
+            ColorWhen::Auto => Color::Never,
+        };
+        report.diff(color)
+    });
     Ok(Planned {
         output,
         program: corrected.output,
         reports,
         summary,
         json,
+        diff,
     })
 }
 
@@ -262,6 +279,16 @@ pub fn write(p: &Planned) -> Result<(), Failure> {
             }
         }
     }
+    if let Some(d) = &p.diff {
+        let mut out = std::io::stdout().lock();
+        if let Err(e) = out.write_all(d.as_bytes()).and_then(|_| out.flush()) {
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                return Err(Failure(format!(
+                    "cannot write the diff to standard output: {e}"
+                )));
+            }
+        }
+    }
     Ok(())
 }
 
@@ -270,12 +297,6 @@ pub fn run(args: &CorrectArgs) -> Result<i32, Failure> {
     let p = plan(args, None)?;
     write(&p)?;
     if !args.quiet {
-        let color = match args.color {
-            ColorWhen::Always => true,
-            ColorWhen::Never => false,
-            ColorWhen::Auto => std::io::stderr().is_terminal(),
-        };
-        let _ = color;
         eprint!("{}", p.summary);
     }
     Ok(0)
@@ -314,7 +335,7 @@ pub fn fit(
             "sidecar": path.display().to_string(),
             "units": side.units,
             "workpiece": models.workpiece.as_ref().map(|w| serde_json::to_value(w.report()).unwrap_or_default()),
-            "axis": models.axis.as_ref().map(|a| serde_json::to_value(a.report()).unwrap_or_default()),
+            "axis": models.axis.as_ref().map(|a| serde_json::to_value(a.report_in(side.units.name())).unwrap_or_default()),
             "grid_study": study.as_ref().map(|s| serde_json::to_value(s).unwrap_or_default()),
         });
         out = serde_json::to_string_pretty(&v).unwrap_or_default();
@@ -330,7 +351,7 @@ pub fn fit(
             out.push_str(&w.render_text());
         }
         if let Some(a) = &models.axis {
-            out.push_str(&a.report().render_text());
+            out.push_str(&a.report_in(side.units.name()).render_text());
         }
         if let Some(s) = &study {
             out.push_str(&s.render_text());

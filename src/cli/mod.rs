@@ -54,10 +54,13 @@ pub struct CorrectArgs {
     /// The corrected program; `-` for standard output (default: `<stem>.corrected.<ext>`)
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
-    /// A report to write; the format follows the extension: .diff, .md, .json, .csv
-    /// (repeatable)
+    /// A report to write; the format follows the extension: .diff, .md, .html, .json,
+    /// .csv (repeatable). Report files are never coloured
     #[arg(long, value_name = "FILE")]
     pub report: Vec<PathBuf>,
+    /// Print the unified diff of the correction to standard output (coloured per --color)
+    #[arg(long)]
+    pub print_diff: bool,
     /// Dialect: fanuc, linuxcnc, sinumerik, or a dialect file (default: by extension)
     #[arg(long, value_name = "NAME|FILE")]
     pub dialect: Option<String>,
@@ -67,7 +70,7 @@ pub struct CorrectArgs {
     /// No summary on standard error
     #[arg(short, long)]
     pub quiet: bool,
-    /// Colour the diff printed to a terminal
+    /// Colour the diff of --print-diff: auto = when standard output is a terminal
     #[arg(long, value_enum, default_value_t = ColorWhen::Auto)]
     pub color: ColorWhen,
 }

@@ -529,8 +529,14 @@ impl AxisFit {
         })
     }
 
-    /// The serialisable fit report.
+    /// The serialisable fit report, lengths labelled mm (the unit of a sidecar in mm).
     pub fn report(&self) -> AxisReport {
+        self.report_in("mm")
+    }
+
+    /// The serialisable fit report, lengths labelled `unit`: the sidecar's units, in
+    /// which the tracker data and so every figure of the fit are.
+    pub fn report_in(&self, unit: &'static str) -> AxisReport {
         let ranges = self
             .varying
             .iter()
@@ -557,14 +563,14 @@ impl AxisFit {
                         term: t.monomial(),
                         powers: t.powers,
                         coefficient: t.coefficient,
-                        unit: t.unit("mm"),
+                        unit: t.unit(unit),
                     })
                     .collect(),
                 scaling: f.surface.scales.clone(),
             })
             .collect();
         AxisReport {
-            unit: "mm",
+            unit,
             points: self.points,
             targets: self.targets,
             repeated_targets: self.repeated_targets,

@@ -85,9 +85,13 @@ pub fn unified(
             changed.push((li, text));
         }
     }
+    // Each line is coloured on its own, the reset before its line end (as git does).
     let paint = |s: String, code: &str| {
         if color == Color::Always {
-            format!("\x1b[{code}m{s}\x1b[0m")
+            match s.strip_suffix('\n') {
+                Some(body) => format!("\x1b[{code}m{body}\x1b[0m\n"),
+                None => format!("\x1b[{code}m{s}\x1b[0m"),
+            }
         } else {
             s
         }
@@ -96,7 +100,8 @@ pub fn unified(
     if changed.is_empty() {
         return out;
     }
-    out.push_str(&paint(format!("--- {old_name}\n+++ {new_name}\n"), "1"));
+    out.push_str(&paint(format!("--- {old_name}\n"), "1"));
+    out.push_str(&paint(format!("+++ {new_name}\n"), "1"));
     let mut ci = 0;
     let mut new_shift: isize = 0; // new line number minus old line number so far
     while ci < changed.len() {
@@ -229,6 +234,29 @@ mod tests {
         };
         assert_eq!(norm(&ours), norm(&general), "{ours}\n{general}");
         assert!(ours.contains("@@ -1,3 +1,4 @@"), "{ours}");
+    }
+
+    #[test]
+    fn colours_end_before_each_line_end() {
+        let old = b"a\nX1.\nb\n";
+        let patches = vec![Patch {
+            range: 3..5,
+            text: "1.500".into(),
+        }];
+        let plain = unified(old, &patches, "a", "b", 1, Color::Never);
+        let coloured = unified(old, &patches, "a", "b", 1, Color::Always);
+        assert_eq!(
+            coloured,
+            "\x1b[1m--- a\x1b[0m\n\x1b[1m+++ b\x1b[0m\n\x1b[36m@@ -1,3 +1,3 @@\x1b[0m\n a\n\x1b[31m-X1.\x1b[0m\n\x1b[32m+X1.500\x1b[0m\n b\n"
+        );
+        // Without the escapes it is the plain diff.
+        let stripped = coloured
+            .replace("\x1b[0m", "")
+            .replace("\x1b[1m", "")
+            .replace("\x1b[31m", "")
+            .replace("\x1b[32m", "")
+            .replace("\x1b[36m", "");
+        assert_eq!(stripped, plain);
     }
 
     #[test]

@@ -1,11 +1,16 @@
-//! The machine-readable report: a versioned schema (`schema_version`), stable key
-//! order, every length with its unit named in `units`.
+//! The machine-readable report: a versioned schema (`schema_version`, described by
+//! `schemas/report.schema.json`), stable key order, every length with its unit: the
+//! top-level `units` says which unit each part is in, and every object with lengths
+//! names its unit again (`units` or `unit`).
+//!
+//! Version 2 added the top-level `units` object and labels the axis fit in the
+//! sidecar's units (version 1 always said mm).
 
 use super::{round6, Report};
 use serde_json::{json, Value};
 
 /// Version of the JSON report's schema (`schemas/report.schema.json`).
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 fn arr(v: [f64; 3]) -> Value {
     json!([round6(v[0]), round6(v[1]), round6(v[2])])
@@ -37,11 +42,17 @@ pub fn render(r: &Report<'_>) -> String {
         .collect();
     let models = json!({
         "workpiece": r.models.workpiece.as_ref().map(|w| serde_json::to_value(w.report()).unwrap_or(Value::Null)),
-        "axis": r.models.axis.as_ref().map(|a| serde_json::to_value(a.report()).unwrap_or(Value::Null)),
+        "axis": r.models.axis.as_ref().map(|a| serde_json::to_value(a.report_in(r.sidecar.units.name())).unwrap_or(Value::Null)),
     });
     let v = json!({
         "schema_version": SCHEMA_VERSION,
         "tool": format!("holecomp {}", crate::correct::VERSION),
+        "units": {
+            "holes": s.units,
+            "models": r.sidecar.units,
+            "angles": "rad, except keys ending in _deg (degrees)",
+            "gravity_coefficient": format!("1/{}^3", r.sidecar.units),
+        },
         "program": {"path": r.program, "sha256": r.corrected.program_sha256, "dialect": r.dialect},
         "output": r.output,
         "sidecar": {"path": r.sidecar.path.display().to_string(), "sha256": r.corrected.sidecar_sha256, "units": r.sidecar.units},

@@ -2,6 +2,7 @@
 //! renderer is deterministic: the same input gives the same bytes.
 
 pub mod diff;
+pub mod html;
 pub mod json;
 pub mod table;
 
@@ -106,8 +107,9 @@ impl Report<'_> {
             "json" => Ok(json::render(self).into_bytes()),
             "csv" => Ok(table::csv(self).into_bytes()),
             "md" => Ok(table::markdown(self).into_bytes()),
+            "html" | "htm" => Ok(html::render(self).into_bytes()),
             _ => Err(format!(
-                "{}: unknown report format `.{ext}`: use .diff, .md, .json or .csv",
+                "{}: unknown report format `.{ext}`: use .diff, .md, .html, .json or .csv",
                 path.display()
             )),
         }

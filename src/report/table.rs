@@ -3,7 +3,8 @@
 use super::{flags, round6, Report};
 use crate::correct::HoleCorrection;
 
-fn f(v: f64, h: &HoleCorrection) -> String {
+/// A length of a hole for a table: one decimal more than the resolution, no negative zero.
+pub(crate) fn f(v: f64, h: &HoleCorrection) -> String {
     let d = h.hole.units.min_decimals() + 1;
     let t = format!("{:.d$}", round6(v));
     if t.trim_start_matches('-')
@@ -126,7 +127,7 @@ pub fn markdown(r: &Report<'_>) -> String {
     }
     if let Some(a) = &r.models.axis {
         out.push_str("\n## Axis fit\n\n```text\n");
-        out.push_str(&a.report().render_text());
+        out.push_str(&a.report_in(r.sidecar.units.name()).render_text());
         out.push_str("```\n");
     }
     out

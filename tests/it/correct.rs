@@ -387,5 +387,5 @@ fn fit_reports_every_solver_and_the_grid_study() {
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["grid_study"].is_object(), "{v}");
-    assert_eq!(v["schema_version"], 1);
+    assert_eq!(v["schema_version"], holecomp::report::json::SCHEMA_VERSION);
 }

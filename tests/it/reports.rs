@@ -1,0 +1,603 @@
+//! The reports: snapshots of every format on both samples, determinism, the JSON
+//! against its schema (`schemas/report.schema.json`), the HTML's escaping and
+//! self-containment, `--print-diff` and `--color`, and the HTML in headless Chromium.
+
+use crate::common::{root, snapshot_settings};
+use holecomp::correct::{correct, Corrected, Models};
+use holecomp::dialect::Dialect;
+use holecomp::report::{diff::Color, Report};
+use holecomp::sidecar::Sidecar;
+use serde_json::Value;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const SAMPLES: [(&str, &str); 2] = [
+    ("launch-container", "launch-container.nc"),
+    ("fuselage-joint", "fuselage-joint.ngc"),
+];
+
+/// One job on a sample, with paths relative to the repository root (the tests' working
+/// folder) so that reports name the same paths everywhere.
+struct Job {
+    rel: String,
+    src: Vec<u8>,
+    dialect: Dialect,
+    sidecar: Sidecar,
+    models: Models,
+    corrected: Corrected,
+}
+
+impl Job {
+    fn new(name: &str, program: &str) -> Job {
+        let rel = format!("samples/{name}/{program}");
+        let path = PathBuf::from(&rel);
+        let src = fs::read(root().join(&path)).unwrap();
+        let dialect = Dialect::for_path(&path);
+        let sidecar = holecomp::sidecar::load(&path.with_extension("holecomp.toml"))
+            .unwrap_or_else(|e| panic!("{rel}: {e}"));
+        let models = Models::fit(&sidecar).unwrap();
+        let corrected = correct(&src, &dialect, &sidecar, &models, false).unwrap();
+        Job {
+            rel,
+            src,
+            dialect,
+            sidecar,
+            models,
+            corrected,
+        }
+    }
+
+    fn report(&self) -> Report<'_> {
+        Report {
+            program: self.rel.clone(),
+            output: holecomp_default_output(&self.rel),
+            dialect: self.dialect.name.clone(),
+            source: &self.src,
+            sidecar: &self.sidecar,
+            models: &self.models,
+            corrected: &self.corrected,
+        }
+    }
+
+    fn render(&self, ext: &str) -> String {
+        let bytes = self
+            .report()
+            .render_for(Path::new(&format!("report.{ext}")), Color::Never)
+            .unwrap();
+        String::from_utf8(bytes).unwrap()
+    }
+}
+
+fn holecomp_default_output(rel: &str) -> String {
+    let (stem, ext) = rel.rsplit_once('.').unwrap();
+    format!("{stem}.corrected.{ext}")
+}
+
+#[test]
+fn every_format_on_both_samples_is_snapshotted_and_deterministic() {
+    for (name, program) in SAMPLES {
+        let a = Job::new(name, program);
+        let b = Job::new(name, program);
+        for ext in ["diff", "md", "json", "csv", "html"] {
+            let text = a.render(ext);
+            assert_eq!(text, b.render(ext), "{name}.{ext}: not deterministic");
+            assert!(
+                !text.contains(&*root().to_string_lossy()),
+                "{name}.{ext}: absolute path"
+            );
+            // The diff's snapshot is the one the correction test also checks.
+            let snap = match ext {
+                "diff" => format!("diff__{name}"),
+                _ => format!("report__{name}.{ext}"),
+            };
+            snapshot_settings().bind(|| insta::assert_snapshot!(snap, text));
+        }
+    }
+}
+
+#[test]
+fn csv_and_tables_agree_with_the_json() {
+    for (name, program) in SAMPLES {
+        let job = Job::new(name, program);
+        let v: Value = serde_json::from_str(&job.render("json")).unwrap();
+        let csv = job.render("csv");
+        let html = job.render("html");
+        let holes = v["holes"].as_array().unwrap();
+        assert_eq!(csv.lines().count(), holes.len() + 1, "{name}");
+        assert_eq!(html.matches("<tr").count(), holes.len() + 1, "{name}");
+        for (h, row) in holes.iter().zip(csv.lines().skip(1)) {
+            let cells: Vec<&str> = row.split(',').collect();
+            let x: f64 = cells[8].parse().unwrap();
+            let m: f64 = cells[21].parse().unwrap();
+            assert!(
+                (x - h["corrected"]["x"].as_f64().unwrap()).abs() < 1e-4,
+                "{name}: {row}"
+            );
+            assert!(
+                (m - h["magnitude"].as_f64().unwrap()).abs() < 1e-4,
+                "{name}: {row}"
+            );
+        }
+    }
+}
+
+// ---- JSON Schema: a validator of the subset the schema uses ----------------------------
+
+/// Validates `v` against `schema` (resolving `#/$defs/...` in `root`); every keyword the
+/// validator does not implement is an error, so the schema cannot say more than is
+/// checked.
+fn validate(root: &Value, schema: &Value, v: &Value, at: &str, errors: &mut Vec<String>) {
+    let Some(obj) = schema.as_object() else {
+        errors.push(format!("{at}: schema is not an object"));
+        return;
+    };
+    for (k, s) in obj {
+        match k.as_str() {
+            "$schema" | "$id" | "title" | "description" | "$comment" | "$defs" => {}
+            "$ref" => {
+                let r = s.as_str().unwrap();
+                let name = r
+                    .strip_prefix("#/$defs/")
+                    .unwrap_or_else(|| panic!("unsupported $ref {r}"));
+                let target = &root["$defs"][name];
+                assert!(!target.is_null(), "{at}: $ref {r} resolves to nothing");
+                validate(root, target, v, at, errors);
+            }
+            "type" => {
+                let types: Vec<&str> = match s {
+                    Value::String(t) => vec![t.as_str()],
+                    Value::Array(a) => a.iter().map(|t| t.as_str().unwrap()).collect(),
+                    _ => panic!("{at}: bad type"),
+                };
+                if !types.iter().any(|t| type_matches(t, v)) {
+                    errors.push(format!("{at}: {v} is not of type {types:?}"));
+                }
+            }
+            "const" => {
+                if v != s {
+                    errors.push(format!("{at}: {v} is not {s}"));
+                }
+            }
+            "enum" => {
+                if !s.as_array().unwrap().contains(v) {
+                    errors.push(format!("{at}: {v} is not one of {s}"));
+                }
+            }
+            "anyOf" => {
+                let ok = s.as_array().unwrap().iter().any(|sub| {
+                    let mut e = Vec::new();
+                    validate(root, sub, v, at, &mut e);
+                    e.is_empty()
+                });
+                if !ok {
+                    errors.push(format!("{at}: matches none of anyOf"));
+                }
+            }
+            "required" => {
+                if let Some(o) = v.as_object() {
+                    for k in s.as_array().unwrap() {
+                        if !o.contains_key(k.as_str().unwrap()) {
+                            errors.push(format!("{at}: missing {k}"));
+                        }
+                    }
+                }
+            }
+            "properties" => {
+                if let Some(o) = v.as_object() {
+                    for (k, sub) in s.as_object().unwrap() {
+                        if let Some(x) = o.get(k) {
+                            validate(root, sub, x, &format!("{at}.{k}"), errors);
+                        }
+                    }
+                }
+            }
+            "additionalProperties" => {
+                assert_eq!(s, &Value::Bool(false), "{at}: only false is supported");
+                if let Some(o) = v.as_object() {
+                    let known = obj.get("properties").and_then(Value::as_object);
+                    for k in o.keys() {
+                        if !known.is_some_and(|p| p.contains_key(k)) {
+                            errors.push(format!("{at}: unexpected key {k}"));
+                        }
+                    }
+                }
+            }
+            "items" => {
+                if let Some(a) = v.as_array() {
+                    for (i, x) in a.iter().enumerate() {
+                        validate(root, s, x, &format!("{at}[{i}]"), errors);
+                    }
+                }
+            }
+            "minItems" | "maxItems" => {
+                if let Some(a) = v.as_array() {
+                    let n = s.as_u64().unwrap() as usize;
+                    if (k == "minItems" && a.len() < n) || (k == "maxItems" && a.len() > n) {
+                        errors.push(format!("{at}: {} items breaks {k} {n}", a.len()));
+                    }
+                }
+            }
+            "minLength" | "maxLength" => {
+                if let Some(t) = v.as_str() {
+                    let n = s.as_u64().unwrap() as usize;
+                    let len = t.chars().count();
+                    if (k == "minLength" && len < n) || (k == "maxLength" && len > n) {
+                        errors.push(format!("{at}: length {len} breaks {k} {n}"));
+                    }
+                }
+            }
+            "minimum" | "maximum" => {
+                if let Some(x) = v.as_f64() {
+                    let m = s.as_f64().unwrap();
+                    if (k == "minimum" && x < m) || (k == "maximum" && x > m) {
+                        errors.push(format!("{at}: {x} breaks {k} {m}"));
+                    }
+                }
+            }
+            other => panic!("{at}: the test validator does not implement `{other}`"),
+        }
+    }
+}
+
+fn type_matches(t: &str, v: &Value) -> bool {
+    match t {
+        "null" => v.is_null(),
+        "boolean" => v.is_boolean(),
+        "string" => v.is_string(),
+        "array" => v.is_array(),
+        "object" => v.is_object(),
+        "number" => v.is_number(),
+        "integer" => v.is_u64() || v.is_i64() || v.as_f64().is_some_and(|x| x.fract() == 0.0),
+        _ => panic!("unknown type {t}"),
+    }
+}
+
+fn schema() -> Value {
+    let text = fs::read_to_string(root().join("schemas/report.schema.json")).unwrap();
+    serde_json::from_str(&text).expect("the schema is JSON")
+}
+
+fn errors_of(v: &Value) -> Vec<String> {
+    let s = schema();
+    let mut e = Vec::new();
+    validate(&s, &s, v, "$", &mut e);
+    e
+}
+
+#[test]
+fn json_reports_of_every_sample_validate_against_the_schema() {
+    let s = schema();
+    assert_eq!(
+        s["properties"]["schema_version"]["const"],
+        holecomp::report::json::SCHEMA_VERSION,
+        "bump the schema with SCHEMA_VERSION"
+    );
+    assert_eq!(s["$schema"], "https://json-schema.org/draft/2020-12/schema");
+    let mut checked = 0;
+    for p in crate::common::samples() {
+        let rel = p.rel.clone();
+        let path = PathBuf::from(&rel);
+        let side = holecomp::sidecar::load(&path.with_extension("holecomp.toml")).unwrap();
+        let models = Models::fit(&side).unwrap();
+        let d = p.dialect();
+        let src = p.src();
+        let Ok(c) = correct(&src, &d, &side, &models, false) else {
+            continue;
+        };
+        let r = Report {
+            program: rel.clone(),
+            output: "-".into(),
+            dialect: d.name.clone(),
+            source: &src,
+            sidecar: &side,
+            models: &models,
+            corrected: &c,
+        };
+        let v: Value = serde_json::from_str(&holecomp::report::json::render(&r)).unwrap();
+        let e = errors_of(&v);
+        assert!(e.is_empty(), "{rel}:\n{}", e.join("\n"));
+        checked += 1;
+    }
+    assert!(checked >= 6, "only {checked} samples checked");
+}
+
+#[test]
+fn the_schema_rejects_what_it_should() {
+    let job = Job::new("launch-container", "launch-container.nc");
+    let good: Value = serde_json::from_str(&job.render("json")).unwrap();
+    assert!(errors_of(&good).is_empty());
+    let bad = |f: &dyn Fn(&mut Value)| {
+        let mut v = good.clone();
+        f(&mut v);
+        assert!(
+            !errors_of(&v).is_empty(),
+            "accepted: {}",
+            &v.to_string()[..200]
+        );
+    };
+    bad(&|v| v["schema_version"] = 1.into());
+    bad(&|v| v["holes"][0]["units"] = "furlong".into());
+    bad(&|v| {
+        v["holes"][0].as_object_mut().unwrap().remove("magnitude");
+    });
+    bad(&|v| v["holes"][3]["ds"] = serde_json::json!([1.0, 2.0]));
+    bad(&|v| v["summary"]["extra"] = 1.into());
+    bad(&|v| v["models"]["workpiece"]["gravity"]["chosen"] = "guess".into());
+    bad(&|v| v["units"]["models"] = Value::Null);
+    bad(&|v| v["program"]["sha256"] = "abc".into());
+    let fj = Job::new("fuselage-joint", "fuselage-joint.ngc");
+    let mut v: Value = serde_json::from_str(&fj.render("json")).unwrap();
+    assert!(errors_of(&v).is_empty());
+    v["models"]["axis"]["components"][0]["order"] = 7.into();
+    assert!(!errors_of(&v).is_empty());
+}
+
+// ---- HTML ------------------------------------------------------------------------------
+
+#[test]
+fn html_escapes_every_text_and_needs_no_network() {
+    let mut job = Job::new("launch-container", "launch-container.nc");
+    job.corrected
+        .warnings
+        .push(holecomp::syntax::Diagnostic::warning(
+            0..1,
+            "a <script>alert('x')</script> & \"quoted\" warning",
+        ));
+    job.corrected.holes[5].flags.push("outside <b>".into());
+    let mut r = job.report();
+    r.program = "samples/<img src=x onerror=alert(1)>&.nc".into();
+    let html = holecomp::report::html::render(&r);
+    assert!(!html.contains("<img"), "unescaped program path");
+    assert!(html.contains("samples/&lt;img src=x onerror=alert(1)&gt;&amp;.nc"));
+    assert!(!html.contains("<script>alert"), "unescaped warning");
+    assert!(html.contains(
+        "a &lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &quot;quoted&quot; warning"
+    ));
+    assert!(html.contains("outside &lt;b&gt;"));
+    assert!(!html.contains("outside <b>"));
+    // One <script>, inline; nothing loaded from anywhere.
+    assert_eq!(html.matches("<script").count(), 1);
+    for bad in [
+        "<script src",
+        "<link",
+        "@import",
+        "@font-face",
+        "<img",
+        "<iframe",
+        "https://",
+        "href=\"http",
+    ] {
+        assert!(!html.contains(bad), "the report contains {bad}");
+    }
+    for u in html.match_indices("http://") {
+        assert!(
+            html[u.0..].starts_with("http://www.w3.org/2000/svg"),
+            "a URL other than the SVG namespace: {}",
+            &html[u.0..u.0 + 60]
+        );
+    }
+    for u in html.match_indices("url(") {
+        assert!(
+            html[u.0..].starts_with("url(#"),
+            "a url() other than a fragment"
+        );
+    }
+    // The flagged hole is highlighted in the plot and the table.
+    assert!(html.contains("class=\"flagged\""));
+    assert!(html.contains("<tr class=\"flag\">"));
+    assert!(html.contains("exaggerated ×"));
+}
+
+#[test]
+fn html_has_every_section() {
+    let lc = Job::new("launch-container", "launch-container.nc").render("html");
+    for id in [
+        "summary",
+        "part",
+        "workpiece-fit",
+        "holes-section",
+        "diff",
+        "fit-details",
+    ] {
+        assert!(
+            lc.contains(&format!("<section id=\"{id}\">")),
+            "launch-container: {id}"
+        );
+    }
+    assert!(lc.contains("id=\"workpiece-residuals\""));
+    assert!(!lc.contains("id=\"axis-heatmap\""));
+    // Every reference hole by role.
+    assert_eq!(lc.matches("class=\"ref-corner\"").count(), 4);
+    assert_eq!(lc.matches("class=\"ref-interior\"").count(), 10);
+    assert_eq!(lc.matches("class=\"ref-check\"").count(), 4);
+    let fj = Job::new("fuselage-joint", "fuselage-joint.ngc").render("html");
+    for id in [
+        "summary",
+        "part",
+        "axis-fit",
+        "holes-section",
+        "diff",
+        "fit-details",
+    ] {
+        assert!(
+            fj.contains(&format!("<section id=\"{id}\">")),
+            "fuselage-joint: {id}"
+        );
+    }
+    assert!(fj.contains("id=\"axis-heatmap\""));
+    assert!(fj.contains("id=\"axis-residuals\""));
+    // 180 tracker points, one bar each.
+    assert_eq!(fj.matches("class=\"bar-res\"").count(), 180);
+}
+
+fn chromium() -> Option<PathBuf> {
+    for p in ["/usr/bin/chromium", "/usr/bin/chromium-browser"] {
+        if Path::new(p).is_file() {
+            return Some(PathBuf::from(p));
+        }
+    }
+    None
+}
+
+fn run_chromium(bin: &Path, dir: &Path, extra: &[String], page: &Path) -> std::process::Output {
+    let profile = tempfile::tempdir_in(dir).unwrap();
+    let mut cmd = Command::new(bin);
+    cmd.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--enable-logging=stderr",
+        "--v=0",
+    ])
+    .arg(format!("--user-data-dir={}", profile.path().display()))
+    .args(extra)
+    .arg(format!("file://{}", page.display()));
+    cmd.output().expect("chromium runs")
+}
+
+#[test]
+fn html_renders_in_headless_chromium_without_console_errors() {
+    let Some(bin) = chromium() else {
+        if std::env::var_os("CI").is_some() {
+            panic!("chromium is missing: .ci/test installs it (apt-get install -y chromium)");
+        }
+        eprintln!("notice: chromium not installed; the headless-browser test was skipped");
+        return;
+    };
+    let keep = std::env::var_os("HOLECOMP_KEEP_SCREENSHOTS").map(PathBuf::from);
+    for (name, program) in SAMPLES {
+        let dir = tempfile::tempdir().unwrap();
+        let page = dir.path().join(format!("{name}.html"));
+        fs::write(&page, Job::new(name, program).render("html")).unwrap();
+        let shot = dir.path().join("shot.png");
+        let out = run_chromium(
+            &bin,
+            dir.path(),
+            &[
+                format!("--screenshot={}", shot.display()),
+                "--window-size=1280,2000".into(),
+            ],
+            &page,
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let png = fs::read(&shot).unwrap_or_default();
+        assert!(
+            png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000,
+            "{name}: no screenshot written\n{stderr}"
+        );
+        let console: Vec<&str> = stderr
+            .lines()
+            .filter(|l| l.contains("Uncaught") || l.contains("CONSOLE") || l.contains("console"))
+            .collect();
+        assert!(
+            console.is_empty(),
+            "{name}: console messages:\n{}",
+            console.join("\n")
+        );
+        // The script ran to its end: it marks the document.
+        let out = run_chromium(&bin, dir.path(), &["--dump-dom".into()], &page);
+        let dom = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            dom.contains("data-report-script=\"ok\""),
+            "{name}: the report's script did not finish\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        if let Some(k) = &keep {
+            fs::create_dir_all(k).unwrap();
+            fs::copy(&shot, k.join(format!("{name}.png"))).unwrap();
+        }
+    }
+}
+
+// ---- CLI: --print-diff and --color -----------------------------------------------------
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_holecomp"))
+}
+
+fn sample_copy(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for e in fs::read_dir(root().join("samples").join(name)).unwrap() {
+        let p = e.unwrap().path();
+        fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
+#[test]
+fn print_diff_follows_color_and_report_files_are_never_coloured() {
+    let dir = sample_copy("fuselage-joint");
+    let run = |color: &str| {
+        let out = bin()
+            .current_dir(dir.path())
+            .args([
+                "correct",
+                "fuselage-joint.ngc",
+                "-q",
+                "--print-diff",
+                "--color",
+                color,
+            ])
+            .args(["--report", "f.diff", "--report", "f.html"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let never = run("never");
+    let auto = run("auto"); // standard output is a pipe here
+    let always = run("always");
+    let file = fs::read_to_string(dir.path().join("f.diff")).unwrap();
+    assert!(never.starts_with("--- a/fuselage-joint.ngc\n+++ b/fuselage-joint.corrected.ngc\n@@ "));
+    assert_eq!(never, file, "the printed diff is the report's");
+    assert_eq!(auto, never, "auto on a pipe is plain");
+    assert!(!file.contains('\x1b'));
+    assert!(always.contains("\x1b[32m+"));
+    assert!(always.contains("\x1b[31m-"));
+    let html = fs::read_to_string(dir.path().join("f.html")).unwrap();
+    assert!(!html.contains('\x1b'));
+    // Both the program and the diff on standard output: refused, nothing written.
+    let out = bin()
+        .current_dir(dir.path())
+        .args(["correct", "fuselage-joint.ngc", "-o", "-", "--print-diff"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--print-diff"));
+}
+
+#[test]
+fn batch_accepts_html_reports() {
+    let dir = sample_copy("fuselage-joint");
+    let out_dir = dir.path().join("out");
+    let out = bin()
+        .current_dir(dir.path())
+        .args([
+            "batch",
+            "fuselage-joint.ngc",
+            "--report-ext",
+            "html",
+            "--out-dir",
+        ])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let html = fs::read_to_string(out_dir.join("fuselage-joint.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>"));
+}
