@@ -389,3 +389,43 @@ fn fit_reports_every_solver_and_the_grid_study() {
     assert!(v["grid_study"].is_object(), "{v}");
     assert_eq!(v["schema_version"], holecomp::report::json::SCHEMA_VERSION);
 }
+
+#[test]
+fn inch_program_with_a_mm_sidecar_moves_by_the_converted_amount() {
+    // The sidecar is in mm; the program in inch. Every corner measured 0.254 mm (0.01 in)
+    // off in X and 0.127 mm (0.005 in) in Z: the bilinear surface moves every hole by
+    // exactly that, written in inch with four decimals.
+    let dir = sample_copy("inch-plate");
+    let corners = [(0.0, 0.0), (8.0, 0.0), (8.0, 5.0), (0.0, 5.0)];
+    let mut csv = String::from("id,role,x,y,z,mx,my,mz\n");
+    for (k, (x, y)) in corners.iter().enumerate() {
+        let (x, y) = (x * 25.4, y * 25.4);
+        csv.push_str(&format!("C{k},corner,{x},{y},0,{},{y},0.127\n", x + 0.254));
+    }
+    fs::write(dir.path().join("plate.refs.csv"), csv).unwrap();
+    fs::write(
+        dir.path().join("inch-plate.holecomp.toml"),
+        "units = \"mm\"\n[reference_holes]\ncsv = \"plate.refs.csv\"\n[bilinear]\noutside = \"refuse\"\n",
+    )
+    .unwrap();
+    let out = bin()
+        .arg("correct")
+        .arg(dir.path().join("inch-plate.nc"))
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = fs::read_to_string(dir.path().join("inch-plate.corrected.nc")).unwrap();
+    assert!(
+        text.contains("G98 G83 X1.2600 Y0.7500 Z-0.6200 R0.1050 Q0.1500 F8.0"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\nX2.5100\n") || text.contains("\r\nX2.5100\r\n"),
+        "{text}"
+    );
+}
