@@ -1,27 +1,64 @@
-//! `correct` on arbitrary programs with a fixed valid sidecar: never panics; an accepted
-//! program re-parses to the same number of holes.
+//! `correct` on arbitrary programs with a fixed valid sidecar (the launch-container one,
+//! extrapolating outside the corner lattice and the supports and without a limit, so
+//! that mutated positions still reach the rewriter), in every dialect: never panics; an
+//! accepted output re-parses without errors to the same holes, each at its corrected
+//! position within the controller's resolution.
 #![no_main]
 use holecomp::correct::{correct, Models};
 use holecomp::dialect::Dialect;
+use holecomp::interp::CycleId;
 use libfuzzer_sys::fuzz_target;
 use std::sync::OnceLock;
 
-fn setup() -> &'static (holecomp::sidecar::Sidecar, Models) {
-    static S: OnceLock<(holecomp::sidecar::Sidecar, Models)> = OnceLock::new();
+struct Setup {
+    side: holecomp::sidecar::Sidecar,
+    models: Models,
+    dialects: Vec<Dialect>,
+}
+
+fn setup() -> &'static Setup {
+    static S: OnceLock<Setup> = OnceLock::new();
     S.get_or_init(|| {
-        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/launch-container/launch-container.holecomp.toml");
-        let s = holecomp::sidecar::load(&p).expect("sample sidecar");
-        let m = Models::fit(&s).expect("sample fits");
-        (s, m)
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../samples/launch-container/launch-container.holecomp.toml");
+        let text = std::fs::read_to_string(&p)
+            .expect("sample sidecar")
+            .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
+            .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
+            .replace("max_correction = 4.0", "");
+        let side = holecomp::sidecar::parse(&text, &p).expect("sample sidecar parses");
+        let models = Models::fit(&side).expect("sample fits");
+        Setup {
+            side,
+            models,
+            dialects: Dialect::builtins(),
+        }
     })
 }
 
 fuzz_target!(|data: &[u8]| {
-    let (side, models) = setup();
-    let d = Dialect::builtin("fanuc").unwrap();
-    if let Ok(c) = correct(data, &d, side, models, true) {
-        let (holes, out) = holecomp::interp::holes(&c.output, &d);
-        assert!(!out.has_errors());
-        assert_eq!(holes.len(), c.holes.len());
+    let s = setup();
+    for d in &s.dialects {
+        let Ok(c) = correct(data, d, &s.side, &s.models, true) else {
+            continue;
+        };
+        let (holes, out) = holecomp::interp::holes(&c.output, d);
+        assert!(!out.has_errors(), "{}: {:?}", d.name, out.diagnostics);
+        assert_eq!(holes.len(), c.holes.len(), "{}", d.name);
+        for (h, a) in c.holes.iter().zip(&holes) {
+            let tol = 10f64.powi(-(d.min_decimals(h.hole.units) as i32)) + 1e-9;
+            let mut axes = vec![(h.corrected[0], a.x), (h.corrected[1], a.y), (h.corrected[2], a.z)];
+            if h.hole.cycle != CycleId::Explicit {
+                axes.push((h.corrected[3], a.r));
+            }
+            for (k, (want, got)) in axes.into_iter().enumerate() {
+                assert!(
+                    (want - got).abs() <= tol,
+                    "{}: hole {} axis {k}: corrected {want}, re-parsed {got}",
+                    d.name,
+                    h.hole.index
+                );
+            }
+        }
     }
 });

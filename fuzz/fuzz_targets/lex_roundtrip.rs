@@ -3,9 +3,16 @@
 use holecomp::dialect::Dialect;
 use holecomp::syntax::parse;
 use libfuzzer_sys::fuzz_target;
+use std::sync::OnceLock;
+
+/// The shipped dialects, compiled once (compiling them per input costs most of the time).
+fn dialects() -> &'static [Dialect] {
+    static D: OnceLock<Vec<Dialect>> = OnceLock::new();
+    D.get_or_init(Dialect::builtins)
+}
 
 fuzz_target!(|data: &[u8]| {
-    for d in Dialect::builtins() {
+    for d in dialects() {
         let tree = parse(data, &d.lex);
         assert_eq!(tree.print(data), data);
         let mut at = 0;

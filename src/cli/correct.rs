@@ -32,8 +32,49 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// The folder a target is staged in: its parent, or `.` for a bare file name.
+fn dir_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// What a target path names, to tell two spellings of one file apart from two files:
+/// the canonical folder and the file name.
+fn identity(path: &Path) -> PathBuf {
+    let dir = dir_of(path);
+    std::fs::canonicalize(&dir)
+        .unwrap_or(dir)
+        .join(path.file_name().unwrap_or_default())
+}
+
+/// Keeps the file a target replaces under a temporary name in the same folder (a hard
+/// link, or a copy where links are not possible), so a failed commit can put it back.
+fn keep_old(path: &Path) -> std::io::Result<tempfile::TempPath> {
+    let kept = tempfile::Builder::new()
+        .prefix(".holecomp-old-")
+        .make_in(dir_of(path), |p| {
+            std::fs::hard_link(path, p).or_else(|_| {
+                let mut from = std::fs::File::open(path)?;
+                let mut to = std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(p)?;
+                std::io::copy(&mut from, &mut to)?;
+                to.sync_all()
+            })
+        })?;
+    Ok(kept.into_temp_path())
+}
+
 /// Files staged in temporary files beside their targets, renamed only when every one
 /// was written: nothing half-done reaches the disk.
+///
+/// [`Staged::commit`] renames them one by one; should a rename fail, the targets already
+/// renamed are put back as they were (the old file restored, a new one removed), so a
+/// failed commit leaves every target as it found it. Only a crash of the machine in the
+/// middle of the renames can leave some targets new and others old.
 pub struct Staged {
     files: Vec<(tempfile::NamedTempFile, PathBuf)>,
 }
@@ -44,39 +85,97 @@ impl Staged {
         Staged { files: Vec::new() }
     }
 
-    /// Writes `bytes` to a temporary file in `path`'s folder.
+    /// Writes `bytes` to a temporary file in `path`'s folder. Refuses a folder, and a
+    /// target already staged (it would silently replace the first one's contents).
     pub fn add(&mut self, path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
+        let fail = |why: String| {
+            Failure(format!(
+                "cannot write {}: {why} (nothing was written)",
+                path.display()
+            ))
         };
-        let mut tmp = tempfile::Builder::new()
-            .prefix(".holecomp-")
-            .tempfile_in(&dir)
-            .map_err(|e| {
-                Failure(format!(
-                    "cannot write {}: {e} (nothing was written)",
-                    path.display()
-                ))
-            })?;
+        if path.file_name().is_none() || path.is_dir() {
+            return Err(fail("it is a folder, not a file; name a file".to_string()));
+        }
+        let id = identity(path);
+        if let Some((_, first)) = self.files.iter().find(|(_, p)| identity(p) == id) {
+            return Err(fail(format!(
+                "it is named twice among the outputs (also as {}); give every output its own file",
+                first.display()
+            )));
+        }
+        // 0o666 before the umask, as for any new file (tempfile's default is 0o600).
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".holecomp-");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let mut tmp = builder
+            .tempfile_in(dir_of(path))
+            .map_err(|e| fail(e.to_string()))?;
+        // On failure `tmp` is dropped, which removes the partial temporary file.
         tmp.write_all(bytes)
             .and_then(|_| tmp.as_file().sync_all())
-            .map_err(|e| {
-                Failure(format!(
-                    "cannot write {}: {e} (nothing was written)",
-                    path.display()
-                ))
-            })?;
+            .map_err(|e| fail(e.to_string()))?;
         self.files.push((tmp, path.to_path_buf()));
         Ok(())
     }
 
-    /// Renames every staged file into place.
+    /// Renames every staged file into place: all of them, or (on failure) none.
     pub fn commit(self) -> Result<(), Failure> {
-        for (tmp, path) in self.files {
-            tmp.persist(&path)
-                .map_err(|e| Failure(format!("cannot write {}: {}", path.display(), e.error)))?;
+        // Keep every file about to be replaced first: nothing visible changes yet.
+        let mut kept: Vec<Option<tempfile::TempPath>> = Vec::with_capacity(self.files.len());
+        for (_, path) in &self.files {
+            if std::fs::symlink_metadata(path).is_ok() {
+                kept.push(Some(keep_old(path).map_err(|e| {
+                    Failure(format!(
+                        "cannot write {}: cannot keep the file it replaces: {e} (nothing was written)",
+                        path.display()
+                    ))
+                })?));
+            } else {
+                kept.push(None);
+            }
         }
+        let mut done: Vec<PathBuf> = Vec::new();
+        for (tmp, path) in self.files {
+            if let Err(e) = tmp.persist(&path) {
+                let mut msg = format!("cannot write {}: {}", path.display(), e.error);
+                let mut lost = Vec::new();
+                for (i, p) in done.iter().enumerate().rev() {
+                    let undone = match kept[i].take() {
+                        Some(old) => old.persist(p).map_err(|e| e.error),
+                        None => std::fs::remove_file(p),
+                    };
+                    if let Err(e) = undone {
+                        lost.push(format!("{}: {e}", p.display()));
+                    }
+                }
+                if lost.is_empty() {
+                    msg.push_str(" (nothing was written");
+                    if !done.is_empty() {
+                        msg.push_str("; the files already renamed were put back");
+                    }
+                    msg.push(')');
+                } else {
+                    msg.push_str(&format!(
+                        "; these could not be put back as they were: {}",
+                        lost.join("; ")
+                    ));
+                }
+                return Err(Failure(msg));
+            }
+            done.push(path);
+        }
+        // The renames reach the disk with their folders.
+        for p in &done {
+            if let Ok(d) = std::fs::File::open(dir_of(p)) {
+                let _ = d.sync_all();
+            }
+        }
+        drop(kept);
         Ok(())
     }
 }
@@ -343,4 +442,86 @@ pub fn fit(
         }
     }
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Staged;
+    use std::fs;
+
+    /// A rename that fails after another one succeeded puts the first target back: the
+    /// old file where one existed, no file where none did.
+    #[test]
+    fn regression_commit_puts_back_earlier_renames_when_a_later_one_fails() {
+        let dir = tempfile::tempdir().unwrap();
+        let old = dir.path().join("old.nc");
+        let new = dir.path().join("new.nc");
+        let third = dir.path().join("third.md");
+        fs::write(&old, b"the old program\n").unwrap();
+        let mut s = Staged::new();
+        s.add(&old, b"corrected\n").unwrap();
+        s.add(&new, b"also corrected\n").unwrap();
+        s.add(&third, b"report\n").unwrap();
+        // The last rename fails: its temporary file vanished.
+        fs::remove_file(s.files[2].0.path()).unwrap();
+        let err = s.commit().expect_err("the commit must fail").0;
+        assert!(
+            err.contains("third.md") && err.contains("put back"),
+            "{err}"
+        );
+        assert_eq!(fs::read(&old).unwrap(), b"the old program\n");
+        assert!(!new.exists());
+        assert!(!third.exists());
+        let left: Vec<String> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(left, ["old.nc"], "no temporary file may remain");
+    }
+
+    #[test]
+    fn commit_replaces_existing_files_and_leaves_no_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.nc");
+        fs::write(&a, b"old").unwrap();
+        let mut s = Staged::new();
+        s.add(&a, b"new").unwrap();
+        s.add(&dir.path().join("b.json"), b"{}").unwrap();
+        s.commit().unwrap_or_else(|f| panic!("{}", f.0));
+        assert_eq!(fs::read(&a).unwrap(), b"new");
+        let mut left: Vec<String> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["a.nc", "b.json"]);
+    }
+
+    #[test]
+    fn a_target_named_twice_is_refused_before_anything_is_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.nc");
+        let mut s = Staged::new();
+        s.add(&a, b"program").unwrap();
+        let again = dir.path().join(".").join("a.nc");
+        let err = s.add(&again, b"report").expect_err("refused").0;
+        assert!(err.contains("named twice"), "{err}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn staged_files_get_the_usual_permissions() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.nc");
+        let mut s = Staged::new();
+        s.add(&a, b"x").unwrap_or_else(|f| panic!("{}", f.0));
+        s.commit().unwrap_or_else(|f| panic!("{}", f.0));
+        let mode = fs::metadata(&a).unwrap().permissions().mode() & 0o777;
+        // The same as any new file under the current umask, not tempfile's 0o600.
+        let plain = dir.path().join("plain");
+        fs::write(&plain, b"x").unwrap();
+        let want = fs::metadata(&plain).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, want, "{mode:o} vs {want:o}");
+    }
 }

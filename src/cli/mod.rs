@@ -124,6 +124,7 @@ enum Command {
 }
 
 /// Something that stops a command: the message is complete and says what to do.
+#[derive(Debug)]
 pub struct Failure(pub String);
 
 impl<E: std::fmt::Display> From<E> for Failure {
