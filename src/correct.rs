@@ -127,6 +127,10 @@ pub enum Refusal {
     /// Holes a model refuses (outside its region, no convergence).
     #[error("{} hole(s) cannot be corrected:\n{}", .0.len(), .0.iter().take(20).map(|s| format!("  {s}")).collect::<Vec<_>>().join("\n"))]
     Holes(Vec<String>),
+    /// The corrected program, read back, does not drill the corrected holes: a fault of
+    /// holecomp, caught before anything is written.
+    #[error("internal error, please report it: the corrected program does not drill what the correction computed ({0}); nothing was written")]
+    Unverified(String),
     /// Corrections over `[limits] max_correction`.
     #[error("{count} hole(s) would move more than [limits] max_correction = {limit} {units}; the largest:\n{worst}\ncheck the measurements, or raise the limit if the part really is that far off")]
     Limit {
@@ -226,6 +230,58 @@ fn v3(v: Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
+/// Reads the corrected program back and checks that it drills exactly the corrected
+/// holes: as many, each within half the controller's resolution of its corrected
+/// position (the R plane of explicit holes is where the tool happens to be, so it is not
+/// compared). The rewriter is built to make this true; this makes sure no program that
+/// breaks it is ever written.
+fn verify(output: &[u8], d: &Dialect, holes: &[HoleCorrection]) -> Result<(), Refusal> {
+    let (again, out) = crate::interp::holes(output, d);
+    if let Some(e) = out
+        .diagnostics
+        .iter()
+        .find(|g| g.severity == Severity::Error)
+    {
+        let (line, col) = LineIndex::new(output).line_col(e.range.start);
+        return Err(Refusal::Unverified(format!(
+            "it is refused at its line {line}:{col}: {}",
+            e.message
+        )));
+    }
+    if again.len() != holes.len() {
+        return Err(Refusal::Unverified(format!(
+            "it drills {} hole(s) instead of {}",
+            again.len(),
+            holes.len()
+        )));
+    }
+    for (h, a) in holes.iter().zip(&again) {
+        let unit = 10f64.powi(-(d.min_decimals(h.hole.units) as i32));
+        let got = [a.x, a.y, a.z, a.r];
+        let axes = if h.hole.cycle == CycleId::Explicit {
+            3
+        } else {
+            4
+        };
+        for k in 0..axes {
+            let want = h.corrected[k];
+            // Written as "within", so that a NaN anywhere is a mismatch.
+            let within = (got[k] - want).abs() <= 0.5 * unit * (1.0 + 1e-6) + want.abs() * 1e-12;
+            if !within {
+                return Err(Refusal::Unverified(format!(
+                    "hole {} (line {}): {} is {} instead of {}",
+                    h.hole.index,
+                    h.hole.line,
+                    ["X", "Y", "Z", "R"][k],
+                    got[k],
+                    want
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Corrects `src` with the fitted `models`. `sidecar` gives units, limits and the work
 /// offset. Refuses, writing nothing, on any program error, model refusal or limit.
 pub fn correct(
@@ -285,6 +341,12 @@ pub fn correct(
             }
         }
         let total = (ds + dg + axis) * to_prog;
+        if !(total.x.is_finite() && total.y.is_finite() && total.z.is_finite()) {
+            refused.push(format!(
+                "hole {} (line {}): the correction is not a finite number (the position is too far outside the measured region)",
+                h.index, h.line
+            ));
+        }
         let target = Target::moved(h, v3(total));
         let dr = if h.cycle == CycleId::Explicit {
             h.r
@@ -383,6 +445,7 @@ pub fn correct(
     }
     let output = rewrite::apply(src, &patches)
         .map_err(|e| Refusal::Fit(format!("internal error, please report: {e}")))?;
+    verify(&output, d, &holes)?;
     let warnings = rw
         .diagnostics
         .into_iter()

@@ -464,6 +464,23 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         }
         self.flush(ctx.insert_at, ins);
+        // A feed along Z alone that drills nothing in the program (it does not go down)
+        // keeps its absolute end point; when it starts from a corrected hole's height, the
+        // corrected program may now feed down there: a hole the original does not have.
+        if motion == Motion::Feed && !plane_move && ctx.slots[2].is_some() {
+            let down =
+                |a: Option<f64>, b: Option<f64>| matches!((a, b), (Some(a), Some(b)) if b < a);
+            if down(before_c[2], self.cpos[2])
+                && !down(v.before[2], v.after[2])
+                && self.cpos[0].is_some()
+                && self.cpos[1].is_some()
+            {
+                self.diags.push(
+                    Diagnostic::error(v.start..ctx.block_end, "this feed along Z does not go down in the program, but it starts from the height of a corrected hole, so in the corrected program it would feed down like a new hole".to_string())
+                        .with_help("retract with G0, or feed to a height clear of the hole, before this block"),
+                );
+            }
+        }
         if plane_move && motion != Motion::Arc {
             self.plane = Some(PlaneMove {
                 patches: first_patch..self.patches.len(),
@@ -492,6 +509,8 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             return false;
         };
         if (cx - xy[0]).abs() < tol && (cy - xy[1]).abs() < tol {
+            // Already there; the positioning block (if any) is this hole's now.
+            self.plane = None;
             return true;
         }
         let Some(pm) = self.plane.take() else {
@@ -506,7 +525,6 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             return false;
         };
         self.patches.drain(pm.patches.clone());
-        let first_patch = self.patches.len();
         let mut ins = String::new();
         let sib = Self::sibling(&pm.slots);
         for a in 0..3 {
@@ -540,9 +558,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         }
         self.flush(pm.insert_at, ins);
-        let mut pm = pm;
-        pm.patches = first_patch..self.patches.len();
-        self.plane = Some(pm);
+        // The positioning block now belongs to this hole: it stays claimed (`self.plane`
+        // stays empty), so a later hole reached from it (a retract and a second plunge)
+        // cannot move it again and silently drag this hole along; such a hole, if it must
+        // move elsewhere, is refused as one without a positioning move of its own.
         true
     }
 

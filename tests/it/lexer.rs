@@ -255,7 +255,7 @@ fn drilling_block() -> impl Strategy<Value = String> {
 }
 
 /// A program of drilling blocks after a known start position, LF or CRLF line ends.
-fn drilling_program() -> impl Strategy<Value = String> {
+pub(crate) fn drilling_program() -> impl Strategy<Value = String> {
     (
         prop::collection::vec(drilling_block(), 0..25),
         any::<bool>(),

@@ -6,4 +6,5 @@ mod common;
 mod correct;
 mod fixtures;
 mod lexer;
+mod props;
 mod rs274;

@@ -1,0 +1,518 @@
+//! Properties of the whole job on random input, in the normal test run: a stamped output
+//! is refused, formatted numbers read back within half a unit of their last digit, G91
+//! increments are recomputed so every absolute position survives a move, and a move
+//! commutes with re-parsing (every hole moves by exactly its offset, nothing else does).
+
+use crate::common::resolution;
+use holecomp::correct::{correct, find_stamp, Models, Refusal};
+use holecomp::dialect::Dialect;
+use holecomp::interp::{self, BlockView, CycleId, DrillPoint, Motion, Observer};
+use holecomp::rewrite::format::{format_number, Style};
+use holecomp::rewrite::{apply, rewrite, Target};
+use holecomp::sidecar::Sidecar;
+use holecomp::syntax::{number_at, Severity};
+use proptest::prelude::*;
+use std::sync::OnceLock;
+
+/// The launch-container sidecar, extrapolating outside its corner lattice and supports
+/// and without a limit, so that random programs anywhere get corrected.
+fn sidecar() -> &'static (Sidecar, Models) {
+    static S: OnceLock<(Sidecar, Models)> = OnceLock::new();
+    S.get_or_init(|| {
+        let p =
+            crate::common::root().join("samples/launch-container/launch-container.holecomp.toml");
+        let text = std::fs::read_to_string(&p)
+            .unwrap()
+            .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
+            .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
+            .replace("max_correction = 4.0", "");
+        assert!(
+            text.contains("outside = \"extrapolate\"\nspan_axis"),
+            "{text}"
+        );
+        let side = holecomp::sidecar::parse(&text, &p).unwrap();
+        let models = Models::fit(&side).unwrap();
+        (side, models)
+    })
+}
+
+fn dialects() -> &'static [Dialect] {
+    static D: OnceLock<Vec<Dialect>> = OnceLock::new();
+    D.get_or_init(Dialect::builtins)
+}
+
+/// The refusals a random program may honestly earn from a move: moving sideways at the
+/// bottom of a hole that the correction moved, a feed along Z from a corrected hole's
+/// height that would now go down (a new hole), and (when holes at one XY move
+/// differently) an explicit hole whose position was reached by another hole rather than
+/// by a positioning move of its own.
+fn honest_refusal(diags: &[holecomp::syntax::Diagnostic], per_hole: bool) -> bool {
+    diags
+        .iter()
+        .filter(|d| d.severity == Severity::Error)
+        .all(|d| {
+            d.message.contains("inside a corrected hole")
+                || d.message.contains("would feed down like a new hole")
+                || (per_hole && d.message.contains("not reached by a positioning move"))
+        })
+}
+
+/// How the offsets are dealt out: by hole index, or by position (holes at one XY move
+/// alike, as any correction that is a function of the position does).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Deal {
+    PerHole,
+    PerPosition,
+}
+
+/// The end point of every plane move (G0/G1 naming X or Y) that is not the positioning
+/// move of an explicit hole: the axes it names, absolute. A move elsewhere in the program
+/// must never change these.
+#[derive(Default)]
+struct PlaneMoves {
+    moves: Vec<[Option<f64>; 3]>,
+    /// Index in `moves` of the last plane move, until a hole or a Z move claims it.
+    last: Option<usize>,
+    positioning: Vec<usize>,
+}
+
+impl Observer for PlaneMoves {
+    fn block(&mut self, v: &BlockView<'_>) {
+        if v.holes.iter().any(|h| h.cycle == CycleId::Explicit) || v.extends.is_some() {
+            if let Some(i) = self.last.take() {
+                self.positioning.push(i);
+            }
+        }
+        if !v.holes.is_empty() || v.extends.is_some() {
+            return;
+        }
+        if !matches!(v.motion, Some(Motion::Rapid | Motion::Feed)) {
+            return;
+        }
+        let named = |l: u8| v.words.iter().any(|w| w.letter == l);
+        if !(named(b'X') || named(b'Y')) {
+            return;
+        }
+        let mut p = [None; 3];
+        for (k, l) in [b'X', b'Y', b'Z'].into_iter().enumerate() {
+            if named(l) {
+                p[k] = v.after[k];
+            }
+        }
+        self.last = Some(self.moves.len());
+        self.moves.push(p);
+    }
+}
+
+fn plane_moves(src: &[u8], d: &Dialect) -> Vec<[Option<f64>; 3]> {
+    let mut m = PlaneMoves::default();
+    interp::run(src, d, &mut m);
+    m.moves
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| !m.positioning.contains(i))
+        .map(|(_, p)| p)
+        .collect()
+}
+
+/// Rewrites `src` moving every hole by one of `offsets` (zero when `offsets` is empty),
+/// dealt out by `deal`; checks that re-parsing finds every hole at its target and every
+/// other plane move where it was. Returns whether the program was accepted and moved.
+fn check_move(
+    src: &[u8],
+    d: &Dialect,
+    offsets: &[[f64; 3]],
+    deal: Deal,
+) -> Result<bool, TestCaseError> {
+    let (before, out) = interp::holes(src, d);
+    if out.has_errors() {
+        return Ok(false);
+    }
+    let offset = |h: &DrillPoint| {
+        if offsets.is_empty() {
+            [0.0; 3]
+        } else {
+            let key = match deal {
+                Deal::PerHole => h.index,
+                Deal::PerPosition => {
+                    // By the position in µm, whatever the units in force.
+                    let mm = h.units.factor_to(holecomp::units::Units::Mm);
+                    ((h.x * mm * 1000.0).round() as i64 * 31 + (h.y * mm * 1000.0).round() as i64)
+                        .unsigned_abs() as usize
+                }
+            };
+            let o = offsets[key % offsets.len()];
+            let k = if h.units == holecomp::units::Units::Inch {
+                1.0 / 25.4
+            } else {
+                1.0
+            };
+            [o[0] * k, o[1] * k, o[2] * k]
+        }
+    };
+    let rw = rewrite(src, d, |h| Target::moved(h, offset(h)));
+    if !offsets.is_empty()
+        && rw.has_errors()
+        && honest_refusal(&rw.diagnostics, deal == Deal::PerHole)
+    {
+        return Ok(false);
+    }
+    prop_assert!(
+        !rw.has_errors(),
+        "{}: rewrite refused: {:?}",
+        d.name,
+        rw.diagnostics
+    );
+    if offsets.is_empty() {
+        prop_assert!(
+            rw.patches.is_empty(),
+            "{}: a zero move patched {:?}",
+            d.name,
+            rw.patches
+        );
+    }
+    let text = apply(src, &rw.patches).unwrap();
+    let shown = String::from_utf8_lossy(&text).into_owned();
+    let (after, out2) = interp::holes(&text, d);
+    prop_assert!(
+        !out2.has_errors(),
+        "{}: the moved program is refused: {:?}\n{}",
+        d.name,
+        out2.diagnostics,
+        shown
+    );
+    prop_assert_eq!(
+        before.len(),
+        after.len(),
+        "{}: hole count\n{}",
+        d.name,
+        shown
+    );
+    for (b, a) in before.iter().zip(&after) {
+        prop_assert_eq!(b.cycle, a.cycle, "{}: hole {} cycle", d.name, b.index);
+        prop_assert_eq!(b.units, a.units);
+        let t = Target::moved(b, offset(b));
+        let tol = resolution(d, b.units) + 1e-9;
+        let mut axes = vec![(t.x, a.x), (t.y, a.y), (t.z, a.z)];
+        // An explicit plunge starts where the tool is (see lexer.rs): its r is not the
+        // rewriter's to keep.
+        if b.cycle != CycleId::Explicit {
+            axes.push((t.r, a.r));
+        }
+        for (k, (want, got)) in axes.into_iter().enumerate() {
+            prop_assert!(
+                (want - got).abs() <= tol,
+                "{}: hole {} axis {}: target {}, found {}\n{}",
+                d.name,
+                b.index,
+                k,
+                want,
+                got,
+                shown
+            );
+        }
+    }
+    let (m0, m1) = (plane_moves(src, d), plane_moves(&text, d));
+    prop_assert_eq!(m0.len(), m1.len(), "{}: plane moves\n{}", d.name, shown);
+    for (i, (p, q)) in m0.iter().zip(&m1).enumerate() {
+        for k in 0..3 {
+            let ok = match (p[k], q[k]) {
+                (Some(x), Some(y)) => (x - y).abs() <= 1e-6,
+                (None, _) => true,
+                (Some(_), None) => false,
+            };
+            prop_assert!(
+                ok,
+                "{}: plane move {} axis {}: {:?} became {:?}\n{}",
+                d.name,
+                i,
+                k,
+                p[k],
+                q[k],
+                shown
+            );
+        }
+    }
+    Ok(true)
+}
+
+/// A number in the given step of 0.001: `12.345`, `-12.345`, `.5`, `+2.0`.
+fn inc(lo: i32, hi: i32) -> impl Strategy<Value = String> {
+    (lo..hi, 0usize..3).prop_map(|(v, style)| {
+        let sign = if v < 0 { "-" } else { "" };
+        let a = v.unsigned_abs();
+        match style {
+            0 => format!("{sign}{}.{:03}", a / 1000, a % 1000),
+            1 if a % 1000 == 0 => format!("{sign}{}.", a / 1000),
+            _ if a < 1000 => format!("{sign}.{:03}", a),
+            _ => format!("{sign}{}.{:03}", a / 1000, a % 1000),
+        }
+    })
+}
+
+/// One block of an incremental drilling program (mostly G91, now and then G90).
+fn g91_block() -> impl Strategy<Value = String> {
+    prop_oneof![
+        4 => (
+            prop::sample::select(vec!["G81", "G82 P1.", "G83 Q1.", "G73 Q1."]),
+            prop::sample::select(vec!["G98", "G99"]),
+            inc(-60000, 60000),
+            inc(-60000, 60000),
+            1u32..6,
+            1u32..9,
+        )
+            .prop_map(|(g, rm, x, y, r, z)| format!("{rm} {g} X{x} Y{y} R-{r}. Z-{z}. F100.")),
+        2 => (inc(-60000, 60000), inc(-60000, 60000), 1u32..4)
+            .prop_map(|(x, y, k)| format!("G81 X{x} Y{y} R-2. Z-5. K{k}")),
+        4 => (inc(-60000, 60000), inc(-60000, 60000)).prop_map(|(x, y)| format!("X{x} Y{y}")),
+        2 => inc(-60000, 60000).prop_map(|x| format!("X{x}")),
+        2 => inc(-60000, 60000).prop_map(|y| format!("Y{y}")),
+        2 => Just("G80".to_string()),
+        2 => (inc(-60000, 60000), inc(-60000, 60000)).prop_map(|(x, y)| format!("G0 X{x} Y{y}")),
+        1 => (inc(-60000, 60000), inc(-60000, 60000))
+            .prop_map(|(x, y)| format!("G1 X{x} Y{y} F200.")),
+        1 => inc(-5000, 5000).prop_map(|z| format!("G0 Z{z}")),
+        1 => (1u32..9).prop_map(|z| format!("G80 G1 Z-{z}. F50.")),
+        2 => (1u32..9, 1u32..9).prop_map(|(r, z)| format!("G80 G0 Z{r}.{{NL}}G1 Z-{z}. F50.")),
+        1 => (1u32..9).prop_map(|z| format!("G0 Z{z}.")),
+        1 => Just("G90".to_string()),
+        2 => Just("G91".to_string()),
+    ]
+}
+
+fn g91_program() -> impl Strategy<Value = String> {
+    (prop::collection::vec(g91_block(), 0..25), any::<bool>()).prop_map(|(blocks, crlf)| {
+        let nl = if crlf { "\r\n" } else { "\n" };
+        let mut s = format!("G21 G17 G90 G80{nl}G0 X100. Y100. Z10.{nl}G91{nl}");
+        for b in blocks {
+            s.push_str(&b.replace("{NL}", nl));
+            s.push_str(nl);
+        }
+        // A final incremental plane move: its absolute end point must survive too.
+        s.push_str(&format!("G80 G91 G0 X5. Y-5.{nl}G90 G0 Z10.{nl}M30{nl}"));
+        s
+    })
+}
+
+fn offset3() -> impl Strategy<Value = [f64; 3]> {
+    (-2.0f64..2.0, -2.0f64..2.0, -1.0f64..1.0).prop_map(|(x, y, z)| [x, y, z])
+}
+
+fn style() -> impl Strategy<Value = Style> {
+    (0usize..7, any::<bool>(), any::<bool>(), 0usize..6).prop_map(
+        |(frac_digits, plus, bare_point, pad)| Style {
+            frac_digits,
+            plus,
+            bare_point,
+            // A source number is bare (`.5`) or padded (`007.5`), never both.
+            pad: if pad == 1 || bare_point { 0 } else { pad },
+        },
+    )
+}
+
+/// Values programs carry: anything in ±10 m, near zero, and on a rounding boundary.
+fn value() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -10000.0f64..10000.0,
+        -1.0f64..1.0,
+        -0.001f64..0.001,
+        (
+            -1_000_000i64..1_000_000,
+            prop::sample::select(vec![0.0005, 0.00005, 0.0])
+        )
+            .prop_map(|(n, h)| n as f64 * 0.001 + h),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    /// A corrected output carries a stamp, so correcting it again without `--force` is
+    /// refused, naming the stamp's line; with `--force` the stamp is replaced, not added.
+    #[test]
+    fn stamped_output_is_refused(src in crate::lexer::drilling_program()) {
+        let (side, models) = sidecar();
+        for d in dialects() {
+            let Ok(c) = correct(src.as_bytes(), d, side, models, false) else {
+                continue;
+            };
+            let line = find_stamp(&c.output);
+            prop_assert!(line.is_some(), "{}: no stamp in the output", d.name);
+            match correct(&c.output, d, side, models, false) {
+                Err(Refusal::Stamped(l)) => prop_assert_eq!(Some(l), line),
+                Err(e) => prop_assert!(false, "{}: refused for another reason: {e}", d.name),
+                Ok(_) => prop_assert!(false, "{}: a stamped output was corrected again", d.name),
+            }
+            let again = correct(&c.output, d, side, models, true);
+            prop_assert!(again.is_ok(), "{}: --force refused", d.name);
+            let again = again.unwrap().output;
+            let text = String::from_utf8_lossy(&again);
+            prop_assert_eq!(text.matches("program-sha256=").count(), 1, "{}", text);
+        }
+    }
+
+    /// The printed number reads back (as the lexer reads it) within half a unit of its
+    /// last digit, with a point, in the source's style, never as `-0`.
+    #[test]
+    fn formatted_numbers_read_back_within_half_a_unit(
+        v in value(),
+        st in style(),
+        min in 3usize..5,
+    ) {
+        let text = format_number(v, st, min);
+        let n = number_at(text.as_bytes(), 0, text.len(), false);
+        prop_assert!(n.is_some(), "{v} -> `{text}` does not lex as a number");
+        let n = n.unwrap();
+        prop_assert_eq!(n.range.clone(), 0..text.len(), "`{}` is not one number", text);
+        prop_assert!(n.has_point, "`{}` has no point", text);
+        let decimals = st.frac_digits.max(min);
+        prop_assert_eq!(n.frac_digits, decimals, "`{}`", text);
+        let half = 0.5 * 10f64.powi(-(decimals as i32));
+        prop_assert!(
+            (n.value - v).abs() <= half * (1.0 + 1e-9) + v.abs() * 1e-15,
+            "{v} -> `{text}` reads back as {}", n.value
+        );
+        if n.value == 0.0 {
+            prop_assert!(!text.starts_with('-'), "negative zero `{}`", text);
+        }
+        if v >= 0.0 && st.plus {
+            prop_assert!(text.starts_with('+'), "`{}` lost its plus", text);
+        }
+        if st.bare_point && v.abs() < 0.5 {
+            prop_assert!(text.trim_start_matches(['-', '+']).starts_with('.'), "`{}`", text);
+        }
+        if st.pad > 0 {
+            prop_assert!(n.int_digits >= st.pad, "`{}` lost its padding {}", text, st.pad);
+        }
+    }
+
+    /// G91 programs moved by zero are untouched; moved by random offsets per hole, every
+    /// hole lands on its target and every other plane move keeps its absolute end point.
+    #[test]
+    fn g91_recomputation_preserves_every_absolute_position(
+        src in g91_program(),
+        offsets in prop::collection::vec(offset3(), 1..6),
+    ) {
+        for d in dialects() {
+            check_move(src.as_bytes(), d, &[], Deal::PerHole)?;
+            check_move(src.as_bytes(), d, &[[0.0; 3]], Deal::PerHole)?;
+            check_move(src.as_bytes(), d, &offsets, Deal::PerHole)?;
+            check_move(src.as_bytes(), d, &offsets, Deal::PerPosition)?;
+        }
+    }
+
+    /// Random drilling programs moved by random offsets per hole re-parse to the moved
+    /// holes, and nothing else moves.
+    #[test]
+    fn a_move_commutes_with_reparsing(
+        src in crate::lexer::drilling_program(),
+        offsets in prop::collection::vec(offset3(), 1..6),
+    ) {
+        for d in dialects() {
+            check_move(src.as_bytes(), d, &[], Deal::PerHole)?;
+            check_move(src.as_bytes(), d, &offsets, Deal::PerHole)?;
+            check_move(src.as_bytes(), d, &offsets, Deal::PerPosition)?;
+        }
+    }
+}
+
+/// The G91 generator is not vacuous: its programs are accepted by Fanuc and LinuxCNC
+/// and drill holes.
+#[test]
+fn g91_programs_are_accepted_and_drill() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::deterministic();
+    let (mut accepted, mut holes) = (0, 0);
+    for _ in 0..64 {
+        let src = g91_program().new_tree(&mut runner).unwrap().current();
+        for name in ["fanuc", "linuxcnc"] {
+            let d = Dialect::builtin(name).unwrap();
+            let (h, out) = interp::holes(src.as_bytes(), &d);
+            if !out.has_errors() {
+                accepted += 1;
+                holes += h.len();
+            }
+        }
+    }
+    assert!(accepted >= 100, "only {accepted} of 128 accepted");
+    assert!(holes >= 200, "only {holes} holes");
+}
+
+/// Found by `g91_recomputation_preserves_every_absolute_position`: two explicit plunges
+/// from one positioning move (a retract between them) that the correction moves
+/// differently. The rewriter moved the positioning block again for the second hole, so
+/// the first hole silently drilled at the second one's corrected position. Now the
+/// positioning block belongs to the first hole and the second is refused.
+#[test]
+fn regression_second_plunge_from_one_positioning_move_dragged_the_first_hole() {
+    let src = b"G21 G17 G90 G80\nG0 X100. Y100. Z10.\nG1 Z-1. F50.\nG0 Z10.\nG1 Z-1. F50.\nG0 Z10.\nM30\n";
+    let d = Dialect::builtin("fanuc").unwrap();
+    let rw = rewrite(src, &d, |h| {
+        Target::moved(
+            h,
+            if h.index == 0 {
+                [0.0; 3]
+            } else {
+                [0.0, -1.395, 0.0]
+            },
+        )
+    });
+    assert!(rw.has_errors(), "accepted: {:?}", rw.patches);
+    assert!(rw.patches.is_empty());
+    let e = rw
+        .diagnostics
+        .iter()
+        .find(|d| d.severity == Severity::Error)
+        .unwrap();
+    assert!(
+        e.message.contains("not reached by a positioning move"),
+        "{e:?}"
+    );
+    assert_eq!(&src[e.range.clone()], b"G1 Z-1. F50.\n".as_slice());
+    assert_eq!(e.range.start, 57, "the second plunge, line 5");
+    // Both holes moved alike: one positioning move serves both.
+    let rw = rewrite(src, &d, |h| Target::moved(h, [0.25, -0.5, 0.0]));
+    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+    let out = apply(src, &rw.patches).unwrap();
+    let (holes, o) = interp::holes(&out, &d);
+    assert!(!o.has_errors());
+    assert_eq!(holes.len(), 2);
+    for h in &holes {
+        assert_eq!(
+            (h.x, h.y),
+            (100.25, 99.5),
+            "{}",
+            String::from_utf8_lossy(&out)
+        );
+    }
+}
+
+/// Found by `g91_recomputation_preserves_every_absolute_position`: a feed along Z that
+/// goes nowhere in the program (from the R plane to the R plane) starts, in the
+/// corrected program, from the raised R plane, so it would go down: a hole the original
+/// does not have and no report lists. It is refused now.
+#[test]
+fn regression_z_feed_from_a_corrected_r_plane_became_a_new_hole() {
+    let src = b"G21 G17 G90 G80\nG0 X0. Y0. Z10.\nG99 G81 X0. Y0. R-1. Z-1. F100.\nG80 G1 Z-1. F50.\nG0 Z10.\nM30\n";
+    let d = Dialect::builtin("fanuc").unwrap();
+    let (before, _) = interp::holes(src, &d);
+    assert_eq!(before.len(), 1);
+    let rw = rewrite(src, &d, |h| Target::moved(h, [0.0, 0.0, 0.285]));
+    let e = rw
+        .diagnostics
+        .iter()
+        .find(|d| d.severity == Severity::Error);
+    assert!(e.is_some(), "accepted: {:?}", rw.patches);
+    let e = e.unwrap();
+    assert!(
+        e.message.contains("would feed down like a new hole"),
+        "{e:?}"
+    );
+    assert_eq!(&src[e.range.clone()], b"G80 G1 Z-1. F50.\n".as_slice());
+    // Lowered instead, the feed still rises: nothing to refuse, one hole.
+    let rw = rewrite(src, &d, |h| Target::moved(h, [0.0, 0.0, -0.285]));
+    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+    let out = apply(src, &rw.patches).unwrap();
+    assert_eq!(interp::holes(&out, &d).0.len(), 1);
+}
