@@ -122,6 +122,8 @@ pub struct CycleExec {
     pub repeat: u32,
     /// X and Y increment per repeat (incremental mode), else zero.
     pub step: [f64; 2],
+    /// G99 in force: the tool returns to the R plane (else G98, the initial level).
+    pub retract_r: bool,
 }
 
 /// A position: each axis known or not.
@@ -974,6 +976,7 @@ impl Interp<'_> {
             r_base: base,
             repeat,
             step,
+            retract_r: self.st.retract_r,
         });
     }
 

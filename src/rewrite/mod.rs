@@ -640,6 +640,17 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 sib,
             ))
         };
+        // The plunge keeps its start (where the corrected program leaves the tool, which
+        // an earlier corrected hole may have raised): it must still go down, or the hole
+        // is gone from the corrected program.
+        if let (Some(b), Some(w)) = (before, w) {
+            if w >= b {
+                self.diags.push(
+                    Diagnostic::error(v.start..ctx.block_end, format!("the corrected plunge would not go down: the corrected program reaches it at Z{b} and its corrected bottom is Z{w}, so this hole would not be drilled"))
+                        .with_help("retract with G0 to a height above the hole before the plunge"),
+                );
+            }
+        }
         self.cpos[2] = w;
         self.last_explicit = Some((h.index, t.z - h.z));
         let moved = (t.x - h.x)
@@ -778,7 +789,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             self.c_initial = self.cpos[2];
         }
         let tol = self.tol();
-        let retract_r = v.after[2].is_some_and(|z| (z - exec.r).abs() < 1e-9);
+        // The return mode as programmed: inferring it from where the original tool ends
+        // up is ambiguous when G98's initial level equals the R plane, and a corrected R
+        // plane then sends the corrected program elsewhere.
+        let retract_r = exec.retract_r;
         if v.holes.is_empty() {
             // K0: the block stores cycle data only.
             if let Some(s) = &ctx.slots[2] {

@@ -194,9 +194,12 @@ impl LineIndex {
         (line + 1, offset - self.starts[line] + 1)
     }
 
-    /// Byte range of 1-based `line`, without its line end.
+    /// Byte range of 1-based `line`, without its line end; an empty range at the end of
+    /// `src` for a line that does not exist (0, or past the last line).
     pub fn line_range(&self, src: &[u8], line: usize) -> Range<usize> {
-        let start = self.starts[line - 1];
+        let Some(&start) = line.checked_sub(1).and_then(|i| self.starts.get(i)) else {
+            return src.len()..src.len();
+        };
         let mut end = self.starts.get(line).copied().unwrap_or(src.len());
         while end > start && matches!(src[end - 1], b'\n' | b'\r') {
             end -= 1;

@@ -281,14 +281,20 @@ fn moved_holes_land_on_target(src: &[u8]) -> Result<(), TestCaseError> {
             continue;
         }
         let rw = rewrite(src, &d, |h| Target::moved(h, crate::common::shift(h)));
-        // The one refusal a random drilling program may honestly earn: moving sideways
-        // at the bottom of a hole that the correction moved.
+        // The refusals a random drilling program may honestly earn: moving sideways at
+        // the bottom of a hole that the correction moved, a Z feed from a raised hole
+        // height that would now go down, a plunge that a raised R plane before it would
+        // turn upwards (see props.rs).
         if rw.has_errors()
             && rw
                 .diagnostics
                 .iter()
                 .filter(|d| d.severity == holecomp::syntax::Severity::Error)
-                .all(|d| d.message.contains("inside a corrected hole"))
+                .all(|d| {
+                    d.message.contains("inside a corrected hole")
+                        || d.message.contains("would feed down like a new hole")
+                        || d.message.contains("corrected plunge would not go down")
+                })
         {
             continue;
         }

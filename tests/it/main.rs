@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod correct;
 mod fixtures;
+mod fuzz_regressions;
 mod lexer;
 mod props;
 mod rs274;

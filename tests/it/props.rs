@@ -45,7 +45,8 @@ fn dialects() -> &'static [Dialect] {
 /// bottom of a hole that the correction moved, a feed along Z from a corrected hole's
 /// height that would now go down (a new hole), and (when holes at one XY move
 /// differently) an explicit hole whose position was reached by another hole rather than
-/// by a positioning move of its own.
+/// by a positioning move of its own, or whose plunge would start below its corrected
+/// bottom because the hole before it was raised more.
 fn honest_refusal(diags: &[holecomp::syntax::Diagnostic], per_hole: bool) -> bool {
     diags
         .iter()
@@ -53,6 +54,7 @@ fn honest_refusal(diags: &[holecomp::syntax::Diagnostic], per_hole: bool) -> boo
         .all(|d| {
             d.message.contains("inside a corrected hole")
                 || d.message.contains("would feed down like a new hole")
+                || d.message.contains("corrected plunge would not go down")
                 || (per_hole && d.message.contains("not reached by a positioning move"))
         })
 }
@@ -344,7 +346,12 @@ proptest! {
                 Ok(_) => prop_assert!(false, "{}: a stamped output was corrected again", d.name),
             }
             let again = correct(&c.output, d, side, models, true);
-            prop_assert!(again.is_ok(), "{}: --force refused", d.name);
+            if let Err(Refusal::Program(diags)) = &again {
+                if honest_refusal(diags, false) {
+                    continue;
+                }
+            }
+            prop_assert!(again.is_ok(), "{}: --force refused: {:?}", d.name, again.err());
             let again = again.unwrap().output;
             let text = String::from_utf8_lossy(&again);
             prop_assert_eq!(text.matches("program-sha256=").count(), 1, "{}", text);
@@ -515,4 +522,66 @@ fn regression_z_feed_from_a_corrected_r_plane_became_a_new_hole() {
     assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
     let out = apply(src, &rw.patches).unwrap();
     assert_eq!(interp::holes(&out, &d).0.len(), 1);
+}
+
+/// Found by `a_move_commutes_with_reparsing`: an explicit plunge right after a cycle at
+/// the same XY starts from the cycle's R plane; when the correction raises that R plane
+/// above the plunge's corrected bottom, the corrected "plunge" rises and the hole is no
+/// longer drilled. It is refused now.
+#[test]
+fn regression_explicit_plunge_after_a_raised_r_plane_was_lost() {
+    let src = b"G21 G17 G90 G80\nG0 X0. Y0. Z10.\nG99 G81 X0. Y0. R0. Z-1. F100.\nG80 G1 Z-0.5 F50.\nG0 Z10.\nM30\n";
+    let d = Dialect::builtin("fanuc").unwrap();
+    let (before, _) = interp::holes(src, &d);
+    assert_eq!(before.len(), 2);
+    let dz = |h: &DrillPoint| if h.index == 0 { 1.0 } else { 1.6 };
+    let rw = rewrite(src, &d, |h| Target::moved(h, [0.0, 0.0, dz(h)]));
+    let e = rw
+        .diagnostics
+        .iter()
+        .find(|d| d.severity == Severity::Error);
+    assert!(
+        e.is_some(),
+        "accepted: {}",
+        String::from_utf8_lossy(&apply(src, &rw.patches).unwrap())
+    );
+    let e = e.unwrap();
+    assert!(e.message.contains("would not go down"), "{e:?}");
+    assert_eq!(&src[e.range.clone()], b"G80 G1 Z-0.5 F50.\n".as_slice());
+    // Moved alike, the plunge still goes down.
+    let rw = rewrite(src, &d, |h| Target::moved(h, [0.0, 0.0, 1.0]));
+    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+    let out = apply(src, &rw.patches).unwrap();
+    assert_eq!(interp::holes(&out, &d).0.len(), 2);
+}
+
+/// Found by `a_move_commutes_with_reparsing`: under G98 the rewriter inferred the return
+/// mode from where the original tool ended, which is ambiguous when the R plane equals
+/// the initial level (in G91, `R0.` from the initial level). It then assumed the
+/// corrected program returns to the corrected R plane, while G98 returns to the initial
+/// level, and the next incremental cycle was left unmoved.
+#[test]
+fn regression_g98_with_r_at_the_initial_level_returned_to_the_wrong_height() {
+    let src = b"G21 G17 G90 G80\nG0 X0. Y0. Z10.\nG99 G81 X0. Y0. R0. Z-1. F100.\nG98\nG91\nX0. Y0.\nG80\nG99 G81 X0. Y0. R0. Z-1. F100.\nG80 G90 G0 Z10.\nM30\n";
+    let d = Dialect::builtin("fanuc").unwrap();
+    let (before, _) = interp::holes(src, &d);
+    assert_eq!(before.len(), 3);
+    assert_eq!((before[1].r, before[2].r), (10.0, 10.0));
+    let dz = -0.4455;
+    let rw = rewrite(src, &d, |h| Target::moved(h, [0.0, 0.0, dz]));
+    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+    let out = apply(src, &rw.patches).unwrap();
+    let (after, o) = interp::holes(&out, &d);
+    assert!(!o.has_errors());
+    assert_eq!(after.len(), 3);
+    for (b, a) in before.iter().zip(&after) {
+        for (want, got) in [(b.z + dz, a.z), (b.r + dz, a.r)] {
+            assert!(
+                (want - got).abs() <= 0.0005 + 1e-9,
+                "hole {}: {want} vs {got}\n{}",
+                b.index,
+                String::from_utf8_lossy(&out)
+            );
+        }
+    }
 }
