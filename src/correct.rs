@@ -414,7 +414,9 @@ pub fn correct(
     let program_sha256 = sha256(src);
     let sidecar_sha256 = sha256(&sidecar.bytes);
     let mut patches = rw.patches;
-    if models.any() {
+    // A program without holes has nothing to correct: it comes out byte-identical, without
+    // a stamp (correcting it again changes nothing either).
+    if models.any() && !holes.is_empty() {
         let nl = rewrite::first_newline(src);
         let at = match (force, find_stamp(src)) {
             (true, Some(line)) => {

@@ -241,10 +241,18 @@ fn holes(path: &Path, format: HolesFormat, dialect: Option<&str>) -> Result<i32,
     Ok(0)
 }
 
+/// Sees every block and keeps nothing: `check` needs only the counts of the outcome, so
+/// a large program costs no memory per hole.
+struct Ignore;
+
+impl interp::Observer for Ignore {
+    fn block(&mut self, _: &interp::BlockView<'_>) {}
+}
+
 fn check(path: &Path, dialect: Option<&str>) -> Result<i32, Failure> {
     let src = read_program(path)?;
     let d = dialect_for(path, dialect)?;
-    let (holes, out) = interp::holes(&src, &d);
+    let out = interp::run(&src, &d, &mut Ignore);
     print_diagnostics(path, &src, &out.diagnostics);
     let errors = out
         .diagnostics
@@ -259,7 +267,7 @@ fn check(path: &Path, dialect: Option<&str>) -> Result<i32, Failure> {
         );
         return Ok(1);
     }
-    if holes.is_empty() {
+    if out.holes == 0 {
         eprintln!(
             "{}: no drill points found (dialect {}); nothing to correct",
             path.display(),
@@ -269,7 +277,7 @@ fn check(path: &Path, dialect: Option<&str>) -> Result<i32, Failure> {
         eprintln!(
             "{}: ok, {} drill point(s), {warnings} warning(s) (dialect {})",
             path.display(),
-            holes.len(),
+            out.holes,
             d.name
         );
     }

@@ -140,6 +140,7 @@ pub fn rewrite(
         c_cycle_r: None,
         c_initial: None,
         plane: None,
+        after_arc: false,
         in_hole: None,
         last_explicit: None,
         call_dz: 0.0,
@@ -263,6 +264,8 @@ struct Rewriter<'d, F> {
     c_cycle_r: Option<f64>,
     c_initial: Option<f64>,
     plane: Option<PlaneMove>,
+    /// The last move in the plane was an arc (so there is no positioning block to move).
+    after_arc: bool,
     /// The tool is inside an explicit hole that moved: (tool-axis shift, the Z its
     /// plunge started from).
     in_hole: Option<(f64, f64)>,
@@ -499,6 +502,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         } else if motion == Motion::Arc {
             self.plane = None;
         }
+        if plane_move {
+            self.after_arc = motion == Motion::Arc;
+        }
     }
 
     /// Moves the XY of the last positioning block to `xy` (explicit drilling and in-place
@@ -518,10 +524,14 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 // An earlier refusal (a refused plane move) explains this one.
                 return false;
             }
-            self.diags.push(
-                Diagnostic::error(v.start..v.tokens.last().map_or(v.start, |t| t.end as usize), "this hole's position was not reached by a positioning move that holecomp can correct".to_string())
-                    .with_help("position with G0 X.. Y.. in the block before the plunge"),
-            );
+            let range = v.start..v.tokens.last().map_or(v.start, |t| t.end as usize);
+            self.diags.push(if self.after_arc {
+                Diagnostic::error(range, "this hole's position was reached by an arc, whose end point holecomp cannot move without changing its shape".to_string())
+                    .with_help("position with G0 X.. Y.. after the arc, in the block before the plunge")
+            } else {
+                Diagnostic::error(range, "this hole's position was not reached by a positioning move that holecomp can correct".to_string())
+                    .with_help("position with G0 X.. Y.. in the block before the plunge")
+            });
             return false;
         };
         self.patches.drain(pm.patches.clone());

@@ -293,6 +293,7 @@ fn moved_holes_land_on_target(src: &[u8]) -> Result<(), TestCaseError> {
                 .all(|d| {
                     d.message.contains("inside a corrected hole")
                         || d.message.contains("would feed down like a new hole")
+                        || d.message.contains("reached by an arc")
                         || d.message.contains("corrected plunge would not go down")
                 })
         {

@@ -54,6 +54,7 @@ fn honest_refusal(diags: &[holecomp::syntax::Diagnostic], per_hole: bool) -> boo
         .all(|d| {
             d.message.contains("inside a corrected hole")
                 || d.message.contains("would feed down like a new hole")
+                || d.message.contains("reached by an arc")
                 || d.message.contains("corrected plunge would not go down")
                 || (per_hole && d.message.contains("not reached by a positioning move"))
         })
@@ -329,8 +330,9 @@ fn value() -> impl Strategy<Value = f64> {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
 
-    /// A corrected output carries a stamp, so correcting it again without `--force` is
-    /// refused, naming the stamp's line; with `--force` the stamp is replaced, not added.
+    /// A corrected output (of a program with holes) carries a stamp, so correcting it
+    /// again without `--force` is refused, naming the stamp's line; with `--force` the
+    /// stamp is replaced, not added.
     #[test]
     fn stamped_output_is_refused(src in crate::lexer::drilling_program()) {
         let (side, models) = sidecar();
@@ -338,6 +340,11 @@ proptest! {
             let Ok(c) = correct(src.as_bytes(), d, side, models, false) else {
                 continue;
             };
+            if c.holes.is_empty() {
+                // Nothing to correct: the output is the input, unstamped.
+                prop_assert_eq!(&c.output, src.as_bytes());
+                continue;
+            }
             let line = find_stamp(&c.output);
             prop_assert!(line.is_some(), "{}: no stamp in the output", d.name);
             match correct(&c.output, d, side, models, false) {
