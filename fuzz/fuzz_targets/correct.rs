@@ -4,7 +4,7 @@
 //! accepted output re-parses without errors to the same holes, each at its corrected
 //! position within the controller's resolution.
 #![no_main]
-use holecomp::correct::{correct, Models};
+use holecomp::correct::{correct, Models, Refusal};
 use holecomp::dialect::Dialect;
 use holecomp::interp::CycleId;
 use libfuzzer_sys::fuzz_target;
@@ -39,8 +39,11 @@ fn setup() -> &'static Setup {
 fuzz_target!(|data: &[u8]| {
     let s = setup();
     for d in &s.dialects {
-        let Ok(c) = correct(data, d, &s.side, &s.models, true) else {
-            continue;
+        let c = match correct(data, d, &s.side, &s.models, true) {
+            Ok(c) => c,
+            // correct() reads its output back itself: a mismatch is a rewriter fault.
+            Err(Refusal::Unverified(m)) => panic!("{}: {m}", d.name),
+            Err(_) => continue,
         };
         let (holes, out) = holecomp::interp::holes(&c.output, d);
         assert!(!out.has_errors(), "{}: {:?}", d.name, out.diagnostics);

@@ -1,9 +1,11 @@
 //! The single integration-test binary.
 
+mod bad_input;
 mod batch;
 mod cli;
 mod common;
 mod correct;
+mod crash_safety;
 mod fixtures;
 mod fuzz_regressions;
 mod lexer;

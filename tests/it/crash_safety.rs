@@ -1,0 +1,186 @@
+//! Crash safety: a write that fails (a full disk, a folder nothing can be created in, a
+//! path through a file, a target that cannot be replaced) leaves no partial file, reports
+//! the OS error with the path, and a failed commit puts back what it already renamed.
+//! The tmpfs and `chattr +i` cases need root; without it they say so and skip.
+
+use crate::common::root;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn correct(args: &[&std::ffi::OsStr]) -> Output {
+    let sample = root().join("samples/launch-container");
+    Command::new(env!("CARGO_BIN_EXE_holecomp"))
+        .arg("correct")
+        .arg(sample.join("launch-container.nc"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Unmounts (or clears the immutable flag) when the test ends, however it ends.
+struct Undo(Vec<String>, PathBuf);
+
+impl Drop for Undo {
+    fn drop(&mut self) {
+        let _ = Command::new(&self.0[0])
+            .args(&self.0[1..])
+            .arg(&self.1)
+            .status();
+    }
+}
+
+fn run(cmd: &str, args: &[&str], path: &Path) -> bool {
+    Command::new(cmd)
+        .args(args)
+        .arg(path)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn a_full_disk_leaves_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mnt = dir.path().join("tiny");
+    fs::create_dir(&mnt).unwrap();
+    if !run("mount", &["-t", "tmpfs", "-o", "size=64k", "tmpfs"], &mnt) {
+        eprintln!("notice: cannot mount a tmpfs here (not root?); the full-disk case is skipped");
+        return;
+    }
+    let _undo = Undo(vec!["umount".into()], mnt.clone());
+    // Fill it: the corrected program (~10 KB) cannot fit any more.
+    let filler = mnt.join("filler");
+    let mut f = fs::File::create(&filler).unwrap();
+    let block = vec![0u8; 4096];
+    while std::io::Write::write_all(&mut f, &block).is_ok() {}
+    drop(f);
+    let target = mnt.join("out.nc");
+    let out = correct(&["-o".as_ref(), target.as_os_str()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&target.display().to_string()) && err.contains("os error 28"),
+        "{err}"
+    );
+    assert!(err.contains("nothing was written"), "{err}");
+    assert_eq!(files(&mnt), ["filler"], "no partial or temporary file");
+}
+
+#[test]
+fn a_path_through_a_file_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("plain");
+    fs::write(&file, b"x").unwrap();
+    let target = file.join("out.nc");
+    let out = correct(&["-o".as_ref(), target.as_os_str()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&target.display().to_string()) && err.contains("os error 20"),
+        "{err}"
+    );
+    assert_eq!(files(dir.path()), ["plain"]);
+}
+
+#[test]
+fn an_immutable_folder_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let ro = dir.path().join("ro");
+    fs::create_dir(&ro).unwrap();
+    if !run("chattr", &["+i"], &ro) {
+        eprintln!("notice: chattr +i is not available here; the read-only folder case is skipped");
+        return;
+    }
+    let _undo = Undo(vec!["chattr".into(), "-i".into()], ro.clone());
+    let target = ro.join("out.nc");
+    let out = correct(&["-o".as_ref(), target.as_os_str()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&target.display().to_string()) && err.contains("os error 1"),
+        "{err}"
+    );
+    assert!(files(&ro).is_empty());
+}
+
+/// The corrected program is renamed first, then the report; the report cannot be
+/// replaced (immutable), so the corrected program must not stay behind either.
+#[test]
+fn a_failed_rename_puts_back_the_files_already_renamed() {
+    let dir = tempfile::tempdir().unwrap();
+    let program = dir.path().join("out.nc");
+    let report = dir.path().join("r.json");
+    fs::write(&report, b"the previous report\n").unwrap();
+    if !run("chattr", &["+i"], &report) {
+        eprintln!("notice: chattr +i is not available here; the failed-rename case is skipped");
+        return;
+    }
+    let _undo = Undo(vec!["chattr".into(), "-i".into()], report.clone());
+    let out = correct(&[
+        "-o".as_ref(),
+        program.as_os_str(),
+        "--report".as_ref(),
+        report.as_os_str(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&report.display().to_string()) && err.contains("put back"),
+        "{err}"
+    );
+    assert!(
+        !program.exists(),
+        "the corrected program stayed behind:\n{err}"
+    );
+    assert_eq!(fs::read(&report).unwrap(), b"the previous report\n");
+    assert_eq!(files(dir.path()), ["r.json"], "no temporary file");
+}
+
+/// The same with an existing corrected program: it gets its old contents back.
+#[test]
+fn a_failed_rename_restores_a_replaced_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let program = dir.path().join("out.nc");
+    let report = dir.path().join("r.md");
+    fs::write(&program, b"yesterday's program\n").unwrap();
+    fs::write(&report, b"yesterday's report\n").unwrap();
+    if !run("chattr", &["+i"], &report) {
+        eprintln!("notice: chattr +i is not available here; the restore case is skipped");
+        return;
+    }
+    let _undo = Undo(vec!["chattr".into(), "-i".into()], report.clone());
+    let out = correct(&[
+        "-o".as_ref(),
+        program.as_os_str(),
+        "--report".as_ref(),
+        report.as_os_str(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(fs::read(&program).unwrap(), b"yesterday's program\n");
+    assert_eq!(files(dir.path()), ["out.nc", "r.md"]);
+}
+
+#[test]
+fn an_output_named_twice_is_refused_before_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let same = dir.path().join("same.json");
+    let out = correct(&[
+        "-o".as_ref(),
+        same.as_os_str(),
+        "--report".as_ref(),
+        same.as_os_str(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("named twice"), "{err}");
+    assert!(files(dir.path()).is_empty());
+}
