@@ -514,7 +514,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         let (Some(cx), Some(cy)) = (self.cpos[0], self.cpos[1]) else {
             return false;
         };
-        if (cx - xy[0]).abs() < tol && (cy - xy[1]).abs() < tol {
+        // Within half a unit (inclusive): the tool is where this target would be written,
+        // e.g. a cycle hole just written to the same target, rounded.
+        let there = tol * (1.0 + 1e-6);
+        if (cx - xy[0]).abs() <= there && (cy - xy[1]).abs() <= there {
             // Already there; the positioning block (if any) is this hole's now.
             self.plane = None;
             return true;

@@ -294,6 +294,8 @@ fn moved_holes_land_on_target(src: &[u8]) -> Result<(), TestCaseError> {
                     d.message.contains("inside a corrected hole")
                         || d.message.contains("would feed down like a new hole")
                         || d.message.contains("reached by an arc")
+                        || d.message
+                            .contains("an arc starts where a corrected hole left the tool")
                         || d.message.contains("corrected plunge would not go down")
                 })
         {

@@ -55,6 +55,8 @@ fn honest_refusal(diags: &[holecomp::syntax::Diagnostic], per_hole: bool) -> boo
             d.message.contains("inside a corrected hole")
                 || d.message.contains("would feed down like a new hole")
                 || d.message.contains("reached by an arc")
+                || d.message
+                    .contains("an arc starts where a corrected hole left the tool")
                 || d.message.contains("corrected plunge would not go down")
                 || (per_hole && d.message.contains("not reached by a positioning move"))
         })
@@ -591,4 +593,21 @@ fn regression_g98_with_r_at_the_initial_level_returned_to_the_wrong_height() {
             );
         }
     }
+}
+
+/// Found by `random_drilling_programs_round_trip_and_move_exactly` (lexer.rs): a cycle
+/// hole and an explicit plunge right after it at the same XY have the same target, but
+/// the cycle hole's written (rounded) X was exactly half a unit from it, and the strict
+/// comparison asked for a positioning move the plunge does not have: refused for
+/// nothing.
+#[test]
+fn regression_plunge_after_a_cycle_hole_refused_at_half_a_unit() {
+    let src = b"G21 G17 G90 G80\nG0 X0. Y0. Z10.\nG99 G81 X0.000 Y0.000 R0. Z-1. Q1. P1. F100.\nX98.5\nG1 Z-1. F50.\nG80 G90 G0 Z10.\nM30\n";
+    let d = Dialect::builtin("fanuc").unwrap();
+    let rw = rewrite(src, &d, |h| Target::moved(h, crate::common::shift(h)));
+    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+    let out = apply(src, &rw.patches).unwrap();
+    let (after, o) = interp::holes(&out, &d);
+    assert!(!o.has_errors());
+    assert_eq!(after.len(), 3, "{}", String::from_utf8_lossy(&out));
 }
