@@ -140,6 +140,7 @@ pub fn rewrite(
         c_cycle_r: None,
         c_initial: None,
         plane: None,
+        after_arc: false,
         in_hole: None,
         last_explicit: None,
         call_dz: 0.0,
@@ -272,6 +273,8 @@ struct Rewriter<'d, F> {
     c_cycle_r: Option<f64>,
     c_initial: Option<f64>,
     plane: Option<PlaneMove>,
+    /// The last move in the plane was an arc (so there is no positioning block to move).
+    after_arc: bool,
     /// The tool is inside an explicit hole that moved: (tool-axis shift, the Z its
     /// plunge started from).
     in_hole: Option<(f64, f64)>,
@@ -498,6 +501,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         } else if motion == Motion::Arc {
             self.plane = None;
         }
+        if plane_move {
+            self.after_arc = motion == Motion::Arc;
+        }
     }
 
     /// Moves the XY of the last positioning block to `xy` (explicit drilling and in-place
@@ -507,7 +513,12 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         let (Some(cx), Some(cy)) = (self.cpos[0], self.cpos[1]) else {
             return false;
         };
-        if (cx - xy[0]).abs() < tol && (cy - xy[1]).abs() < tol {
+        // Within half a unit (inclusive): the tool is where this target would be written,
+        // e.g. a cycle hole just written to the same target, rounded.
+        let there = tol * (1.0 + 1e-6);
+        if (cx - xy[0]).abs() <= there && (cy - xy[1]).abs() <= there {
+            // Already there; the positioning block (if any) is this hole's now.
+            self.plane = None;
             return true;
         }
         let Some(pm) = self.plane.take() else {
@@ -515,14 +526,17 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 // An earlier refusal (a refused plane move) explains this one.
                 return false;
             }
-            self.diags.push(
-                Diagnostic::error(v.start..v.tokens.last().map_or(v.start, |t| t.end as usize), "this hole's position was not reached by a positioning move that holecomp can correct".to_string())
-                    .with_help("position with G0 X.. Y.. in the block before the plunge"),
-            );
+            let range = v.start..v.tokens.last().map_or(v.start, |t| t.end as usize);
+            self.diags.push(if self.after_arc {
+                Diagnostic::error(range, "this hole's position was reached by an arc, whose end point holecomp cannot move without changing its shape".to_string())
+                    .with_help("position with G0 X.. Y.. after the arc, in the block before the plunge")
+            } else {
+                Diagnostic::error(range, "this hole's position was not reached by a positioning move that holecomp can correct".to_string())
+                    .with_help("position with G0 X.. Y.. in the block before the plunge")
+            });
             return false;
         };
         self.patches.drain(pm.patches.clone());
-        let first_patch = self.patches.len();
         let mut ins = String::new();
         let sib = Self::sibling(&pm.slots);
         for a in 0..3 {
@@ -556,9 +570,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         }
         self.flush(pm.insert_at, ins);
-        let mut pm = pm;
-        pm.patches = first_patch..self.patches.len();
-        self.plane = Some(pm);
+        // The positioning block now belongs to this hole: it stays claimed (`self.plane`
+        // stays empty), so a later hole reached from it (a retract and a second plunge)
+        // cannot move it again and silently drag this hole along; such a hole, if it must
+        // move elsewhere, is refused as one without a positioning move of its own.
         true
     }
 
@@ -614,7 +629,19 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         if !self.reposition([t.x, t.y], v) {
             return;
         }
+        // The plunge keeps its start (where the corrected program leaves the tool, which
+        // an earlier corrected hole may have raised): it must still go down, or the hole
+        // is gone from the corrected program.
+        let before = self.cpos[2];
         self.z_to(v, ctx, t.z);
+        if let (Some(b), Some(w)) = (before, self.cpos[2]) {
+            if w >= b {
+                self.diags.push(
+                    Diagnostic::error(v.start..ctx.block_end, format!("the corrected plunge would not go down: the corrected program reaches it at Z{b} and its corrected bottom is Z{w}, so this hole would not be drilled"))
+                        .with_help("retract with G0 to a height above the hole before the plunge"),
+                );
+            }
+        }
         self.last_explicit = Some((h.index, t.z - h.z));
         let moved = (t.x - h.x)
             .abs()
@@ -761,6 +788,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             self.c_initial = self.cpos[2];
         }
         let tol = self.tol();
+        // The return mode as programmed: inferring it from where the original tool ends
+        // up is ambiguous when G98's initial level equals the R plane, and a corrected R
+        // plane then sends the corrected program elsewhere.
         let retract_r = exec.retract_r;
         if v.holes.is_empty() {
             // K0: the block stores cycle data only.

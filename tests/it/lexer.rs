@@ -255,7 +255,7 @@ fn drilling_block() -> impl Strategy<Value = String> {
 }
 
 /// A program of drilling blocks after a known start position, LF or CRLF line ends.
-fn drilling_program() -> impl Strategy<Value = String> {
+pub(crate) fn drilling_program() -> impl Strategy<Value = String> {
     (
         prop::collection::vec(drilling_block(), 0..25),
         any::<bool>(),
@@ -283,17 +283,20 @@ fn moved_holes_land_on_target(src: &[u8]) -> Result<(), TestCaseError> {
         let rw = rewrite(src, &d, |h| Target::moved(h, crate::common::shift(h)));
         // The refusals a random drilling program may honestly earn: moving sideways (a
         // plane move, or a cycle's first rapid) at the bottom of a hole that the
-        // correction moved, an arc starting where a moved hole left the tool, or a plunge
-        // whose position an arc (not a positioning move) reached.
+        // correction moved, an arc starting where a moved hole left the tool, a plunge
+        // whose position an arc reached, or a plunge that a raised R plane before it
+        // would turn upwards (see props.rs).
         if rw.has_errors()
             && rw
                 .diagnostics
                 .iter()
                 .filter(|d| d.severity == holecomp::syntax::Severity::Error)
                 .all(|d| {
-                    d.message.contains("corrected hole")
+                    d.message.contains("inside a corrected hole")
+                        || d.message.contains("reached by an arc")
                         || d.message
-                            .contains("positioning move that holecomp can correct")
+                            .contains("an arc starts where a corrected hole left the tool")
+                        || d.message.contains("corrected plunge would not go down")
                 })
         {
             continue;
