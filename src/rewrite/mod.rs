@@ -512,6 +512,12 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
     fn reposition(&mut self, xy: [f64; 2], v: &BlockView<'_>) -> bool {
         let tol = self.tol();
         let (Some(cx), Some(cy)) = (self.cpos[0], self.cpos[1]) else {
+            if self.diags.is_empty() {
+                self.diags.push(
+                    Diagnostic::error(v.start..v.tokens.last().map_or(v.start, |t| t.end as usize), "the corrected program's position before this hole is not known, so holecomp cannot move it".to_string())
+                        .with_help("position with G0 X.. Y.. in the block before the plunge"),
+                );
+            }
             return false;
         };
         // Within half a unit (inclusive): the tool is where this target would be written,
@@ -752,8 +758,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         self.c_cycle_z = Some(if inc { z_c - r_c } else { z_c });
         for a in 0..2 {
             let desired = [t.x, t.y][a];
-            let c = self.cpos[a]?;
+            // In G90 the hole's X/Y are written whether or not the corrected program's
+            // position before it is known (a first cycle block with no move before it);
+            // only an increment needs it.
             let w = if inc {
+                let c = self.cpos[a]?;
                 c + self.put(
                     LETTERS[a],
                     slots[a].as_ref(),
@@ -770,7 +779,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                     LETTERS[a],
                     slots[a].as_ref(),
                     desired,
-                    Some(c),
+                    self.cpos[a],
                     force_xy,
                     ins,
                     spaced,

@@ -51,3 +51,40 @@ fn regression_lone_percent_line_without_line_end_panicked_placing_the_stamp() {
         b"%"
     );
 }
+
+/// Found by the `correct` fuzz target (its read-back check): a first cycle block with no
+/// move before it (`G99 G81 X2. Y2. Z-1. R1.` right after `O10.`). The corrected
+/// program's position before it was unknown, and the rewriter gave up on the hole after
+/// moving its R and Z but not its X and Y; only `correct`'s read-back stopped the
+/// half-corrected program. In G90 X and Y do not need the position before: written now.
+#[test]
+fn regression_first_cycle_without_a_move_before_kept_its_xy() {
+    let src = b"%\nO10.\nG99 G81 X2. Y2. Z-1. R1. F100.\nG80\nM30\n";
+    let d = Dialect::builtin("fanuc").unwrap();
+    let shift = [0.423, -0.311, 0.05];
+    let rw = holecomp::rewrite::rewrite(src, &d, |h| holecomp::rewrite::Target::moved(h, shift));
+    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+    let out = holecomp::rewrite::apply(src, &rw.patches).unwrap();
+    let (holes, o) = holecomp::interp::holes(&out, &d);
+    assert!(!o.has_errors());
+    assert_eq!(holes.len(), 1);
+    let h = &holes[0];
+    let want = [2.423, 1.689, -0.95, 1.05];
+    for (got, want) in [h.x, h.y, h.z, h.r].into_iter().zip(want) {
+        assert!(
+            (got - want).abs() < 1e-9,
+            "{}",
+            String::from_utf8_lossy(&out)
+        );
+    }
+    // Through correct() with the sample sidecar (extrapolating: X2 is off the lattice).
+    let p = crate::common::root().join("samples/launch-container/launch-container.holecomp.toml");
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
+        .replace("max_correction = 4.0", "");
+    let side = holecomp::sidecar::parse(&text, &p).unwrap();
+    let models = Models::fit(&side).unwrap();
+    let c = correct(src, &d, &side, &models, false).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(c.holes.len(), 1);
+}
