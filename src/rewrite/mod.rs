@@ -986,8 +986,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         } else if (dz - self.call_dz).abs() >= self.tol() {
             let nl = ctx.newline.clone().unwrap_or_else(|| self.newline.clone());
-            self.shift_args(v.src, call, dz, Some((v.start, nl)));
-            self.call_dz = dz;
+            // What the new call carries, as written (rounded): later holes compare their
+            // shift with it, so their error stays within half a unit.
+            self.call_dz = self
+                .shift_args(v.src, call, dz, Some((v.start, nl)))
+                .unwrap_or(dz);
         }
     }
 
@@ -999,7 +1002,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         call: &interp::CallView,
         dz: f64,
         insert: Option<(usize, String)>,
-    ) {
+    ) -> Option<f64> {
         let c = &self.d.calls[call.call];
         let inner = (call.args.start + 1)..(call.args.end - 1);
         let mut fields = Vec::new();
@@ -1011,6 +1014,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         }
         let mut edits: Vec<(Range<usize>, String)> = Vec::new();
+        let mut written_dz = None;
         for name in ["RFP", "DP"] {
             let Some(k) = c.index_of(name) else { continue };
             let Some(f) = fields.get(k) else { continue };
@@ -1023,10 +1027,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             let Some(n) = crate::syntax::number_at(src, a, b, false) else {
                 continue;
             };
-            edits.push((
-                n.range.clone(),
-                format_number(n.value + dz, Style::of(&n, src), self.dec()),
-            ));
+            let text = format_number(n.value + dz, Style::of(&n, src), self.dec());
+            if name == "DP" {
+                written_dz = Some(value_of(&text) - n.value);
+            }
+            edits.push((n.range.clone(), text));
         }
         match insert {
             None => {
@@ -1048,6 +1053,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 });
             }
         }
+        written_dz
     }
 }
 

@@ -88,3 +88,44 @@ fn regression_first_cycle_without_a_move_before_kept_its_xy() {
     let c = correct(src, &d, &side, &models, false).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(c.holes.len(), 1);
 }
+
+/// Found by the `correct` fuzz target (its read-back check), Sinumerik in inch under
+/// `MCALL`: a hole whose shift differed from the call in force by less than half a unit
+/// kept that call, but the call's DP had itself been rounded when written, so the errors
+/// added up to more than half a unit (Z -0.476 for -0.47606 in). Later holes now compare
+/// their shift with the call as written.
+#[test]
+fn regression_mcall_depth_rounding_added_up_past_half_a_unit() {
+    let src = b"%_N_G70_INCH_MPF\n;$PATH;CYCLE A BLOCK ITHOUT\"X/~Y DRILL\nN10 G17 G90 G70\nN20 G1 X0 Y0 Z2\nN30 MCALL CYCLE81(2, 0, 0.1, -0.5, )\nN40 X1.25 Y0.75\nN45 M8\nN50 X2.5\nN60 MCALL\nN70 X4 Y4\nN80 M30\n";
+    let d = Dialect::builtin("sinumerik").unwrap();
+    let p = crate::common::root().join("samples/launch-container/launch-container.holecomp.toml");
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
+        .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
+        .replace("max_correction = 4.0", "");
+    let side = holecomp::sidecar::parse(&text, &p).unwrap();
+    let models = Models::fit(&side).unwrap();
+    let c = correct(src, &d, &side, &models, false).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(c.holes.len(), 2);
+    // And with shifts half a unit apart, through the rewriter alone.
+    for (a, b) in [(0.02394, 0.02399), (0.02399, 0.02394), (-0.01, -0.01004)] {
+        let rw = holecomp::rewrite::rewrite(src, &d, |h| {
+            holecomp::rewrite::Target::moved(h, [0.0, 0.0, if h.index == 0 { a } else { b }])
+        });
+        assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
+        let out = holecomp::rewrite::apply(src, &rw.patches).unwrap();
+        let (after, _) = holecomp::interp::holes(&out, &d);
+        let (before, _) = holecomp::interp::holes(src, &d);
+        for (h, (x, dz)) in after.iter().zip(before.iter().zip([a, b])) {
+            assert!(
+                (h.z - (x.z + dz)).abs() <= 0.00005 + 1e-12,
+                "hole {}: {} vs {}\n{}",
+                h.index,
+                h.z,
+                x.z + dz,
+                String::from_utf8_lossy(&out)
+            );
+        }
+    }
+}
