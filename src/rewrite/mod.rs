@@ -511,6 +511,12 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
     fn reposition(&mut self, xy: [f64; 2], v: &BlockView<'_>) -> bool {
         let tol = self.tol();
         let (Some(cx), Some(cy)) = (self.cpos[0], self.cpos[1]) else {
+            if self.diags.is_empty() {
+                self.diags.push(
+                    Diagnostic::error(v.start..v.tokens.last().map_or(v.start, |t| t.end as usize), "the corrected program's position before this hole is not known, so holecomp cannot move it".to_string())
+                        .with_help("position with G0 X.. Y.. in the block before the plunge"),
+                );
+            }
             return false;
         };
         // Within half a unit (inclusive): the tool is where this target would be written,
@@ -729,8 +735,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         self.c_cycle_z = Some(if inc { z_c - r_c } else { z_c });
         for a in 0..2 {
             let desired = [t.x, t.y][a];
-            let c = self.cpos[a]?;
+            // In G90 the hole's X/Y are written whether or not the corrected program's
+            // position before it is known (a first cycle block with no move before it);
+            // only an increment needs it.
             let w = if inc {
+                let c = self.cpos[a]?;
                 c + self.put(
                     LETTERS[a],
                     slots[a].as_ref(),
@@ -747,7 +756,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                     LETTERS[a],
                     slots[a].as_ref(),
                     desired,
-                    Some(c),
+                    self.cpos[a],
                     force_xy,
                     ins,
                     spaced,
@@ -963,8 +972,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         } else if (dz - self.call_dz).abs() >= self.tol() {
             let nl = ctx.newline.clone().unwrap_or_else(|| self.newline.clone());
-            self.shift_args(v.src, call, dz, Some((v.start, nl)));
-            self.call_dz = dz;
+            // What the new call carries, as written (rounded): later holes compare their
+            // shift with it, so their error stays within half a unit.
+            self.call_dz = self
+                .shift_args(v.src, call, dz, Some((v.start, nl)))
+                .unwrap_or(dz);
         }
     }
 
@@ -976,7 +988,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         call: &interp::CallView,
         dz: f64,
         insert: Option<(usize, String)>,
-    ) {
+    ) -> Option<f64> {
         let c = &self.d.calls[call.call];
         let inner = (call.args.start + 1)..(call.args.end - 1);
         let mut fields = Vec::new();
@@ -988,6 +1000,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         }
         let mut edits: Vec<(Range<usize>, String)> = Vec::new();
+        let mut written_dz = None;
         for name in ["RFP", "DP"] {
             let Some(k) = c.index_of(name) else { continue };
             let Some(f) = fields.get(k) else { continue };
@@ -1000,10 +1013,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             let Some(n) = crate::syntax::number_at(src, a, b, false) else {
                 continue;
             };
-            edits.push((
-                n.range.clone(),
-                format_number(n.value + dz, Style::of(&n, src), self.dec()),
-            ));
+            let text = format_number(n.value + dz, Style::of(&n, src), self.dec());
+            if name == "DP" {
+                written_dz = Some(value_of(&text) - n.value);
+            }
+            edits.push((n.range.clone(), text));
         }
         match insert {
             None => {
@@ -1025,6 +1039,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 });
             }
         }
+        written_dz
     }
 }
 
