@@ -9,7 +9,7 @@
 use crate::dialect::{
     code_name, code_of, Code, CycleCall, Dialect, IncrementalR, IntegerCoordinates,
 };
-use crate::syntax::{lex_line, number_at, Diagnostic, Number, Token, TokenKind};
+use crate::syntax::{lex_line_numbers, number_at, Diagnostic, Number, Token, TokenKind};
 use crate::units::Units;
 use serde::Serialize;
 
@@ -303,6 +303,7 @@ pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
     let mut words = Vec::with_capacity(16);
     let mut holes = Vec::with_capacity(4);
     let mut lex_diags = Vec::new();
+    let mut numbers = Vec::with_capacity(16);
     let mut pos = 0;
     let mut line = 0u32;
     let mut outcome = Outcome::default();
@@ -310,8 +311,16 @@ pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
         line += 1;
         tokens.clear();
         lex_diags.clear();
+        numbers.clear();
         let start = pos;
-        pos = lex_line(src, pos, &dialect.lex, &mut tokens, &mut lex_diags);
+        pos = lex_line_numbers(
+            src,
+            pos,
+            &dialect.lex,
+            &mut tokens,
+            &mut lex_diags,
+            Some(&mut numbers),
+        );
         outcome.blocks += 1;
         if it.ended {
             continue;
@@ -319,7 +328,16 @@ pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
         it.diags.append(&mut lex_diags);
         words.clear();
         holes.clear();
-        it.block(src, start, line, &tokens, &mut words, &mut holes, obs);
+        it.block(
+            src,
+            start,
+            line,
+            &tokens,
+            &mut numbers,
+            &mut words,
+            &mut holes,
+            obs,
+        );
         if it.ended && outcome.ended_at.is_none() {
             outcome.ended_at = Some(pos);
         }
@@ -349,10 +367,13 @@ impl Interp<'_> {
         start: usize,
         line: u32,
         tokens: &[Token],
+        numbers: &mut Vec<(usize, Number)>,
         words: &mut Vec<Word>,
         holes: &mut Vec<DrillPoint>,
         obs: &mut impl Observer,
     ) {
+        // The lexer scanned each numeric word's value already, in token order.
+        let mut numbers = numbers.drain(..).peekable();
         let d = self.d;
         let significant = tokens.iter().position(|t| {
             !matches!(
@@ -381,17 +402,11 @@ impl Interp<'_> {
             match t.kind {
                 TokenKind::Word => {
                     self.seen_content = true;
-                    let b = src[r.start];
-                    let letter = b.to_ascii_uppercase();
-                    let mut vs = r.start + 1;
-                    if src.get(vs) == Some(&b'=') {
-                        vs += 1;
-                    }
-                    while vs < r.end && matches!(src[vs], b' ' | b'\t') {
-                        vs += 1;
-                    }
-                    let num = number_at(src, vs, r.end, d.lex.spaces_in_words)
-                        .filter(|n| n.range.end == r.end);
+                    let letter = src[r.start].to_ascii_uppercase();
+                    let num = match numbers.peek() {
+                        Some((at, _)) if *at == ti => numbers.next().map(|(_, n)| n),
+                        _ => None,
+                    };
                     words.push(Word {
                         letter,
                         tok: ti,

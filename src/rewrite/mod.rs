@@ -193,7 +193,8 @@ struct Ctx {
     repeat: Option<Slot>,
     insert_at: usize,
     block_end: usize,
-    newline: Option<String>,
+    /// The block's own line end (a byte range), if it has one.
+    newline: Option<Range<usize>>,
     spaced: bool,
     lower: bool,
 }
@@ -241,7 +242,7 @@ impl Ctx {
             repeat,
             insert_at,
             block_end: v.tokens.last().map_or(v.start, |t| t.end as usize),
-            newline: nl.map(|t| String::from_utf8_lossy(t.bytes(v.src)).into_owned()),
+            newline: nl.map(|t| t.range()),
             spaced,
             lower,
         }
@@ -811,19 +812,30 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
             return;
         }
-        let targets: Vec<Target> = v.holes.iter().map(|h| (self.target)(h)).collect();
+        let first_target = (self.target)(&v.holes[0]);
         let mut ins = String::new();
         let start_pos = self.cpos;
         if self
             .cycle_hole(
-                v, &ctx.slots, targets[0], false, retract_r, &mut ins, ctx.spaced, ctx.lower,
+                v,
+                &ctx.slots,
+                first_target,
+                false,
+                retract_r,
+                &mut ins,
+                ctx.spaced,
+                ctx.lower,
             )
             .is_none()
         {
             self.cpos = v.after;
             return;
         }
-        if targets.len() > 1 {
+        if v.holes.len() > 1 {
+            // Repeats: the closure sees each hole once, in order.
+            let targets: Vec<Target> = std::iter::once(first_target)
+                .chain(v.holes[1..].iter().map(|h| (self.target)(h)))
+                .collect();
             // Would the unchanged repeat count still land every hole?
             let first = [self.cpos[0].unwrap_or(0.0), self.cpos[1].unwrap_or(0.0)];
             let step = if v.incremental {
@@ -857,7 +869,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 text: "1".into(),
             });
             self.flush(ctx.insert_at, ins);
-            let nl = ctx.newline.clone().unwrap_or_else(|| self.newline.clone());
+            let nl = match &ctx.newline {
+                Some(r) => String::from_utf8_lossy(&v.src[r.clone()]).into_owned(),
+                None => self.newline.clone(),
+            };
             let mut lines = String::new();
             if ctx.newline.is_none() {
                 lines.push_str(&nl);
@@ -971,7 +986,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 self.shift_args(v.src, call, dz, None);
             }
         } else if (dz - self.call_dz).abs() >= self.tol() {
-            let nl = ctx.newline.clone().unwrap_or_else(|| self.newline.clone());
+            let nl = match &ctx.newline {
+                Some(r) => String::from_utf8_lossy(&v.src[r.clone()]).into_owned(),
+                None => self.newline.clone(),
+            };
             // What the new call carries, as written (rounded): later holes compare their
             // shift with it, so their error stays within half a unit.
             self.call_dz = self

@@ -182,6 +182,11 @@ struct Lexer<'a, 'b> {
     opts: &'a LexOptions,
     tokens: &'b mut Vec<Token>,
     diags: &'b mut Vec<Diagnostic>,
+    /// Where to hand over the value of each numeric word (token index, number), so the
+    /// interpreter need not scan it again.
+    numbers: Option<&'b mut Vec<(usize, Number)>>,
+    /// The number the last `word_value` scanned.
+    last_number: Option<Number>,
 }
 
 impl Lexer<'_, '_> {
@@ -235,6 +240,7 @@ impl Lexer<'_, '_> {
     /// After an address letter (or `=`): the value, returning the end of the word.
     fn word_value(&mut self, letter_at: usize, mut i: usize) -> Option<usize> {
         let src = self.src;
+        self.last_number = None;
         if self.opts.spaces_in_words {
             while i < self.end && is_space(src[i]) {
                 i += 1;
@@ -247,8 +253,15 @@ impl Lexer<'_, '_> {
             b'#' => Some(self.param_end(i)),
             b'[' => self.balanced(i, b'[', b']'),
             b'0'..=b'9' | b'.' | b'+' | b'-' => {
-                let n = scan_number(src, i, self.end, self.opts.spaces_in_words, false)?;
+                let n = scan_number(
+                    src,
+                    i,
+                    self.end,
+                    self.opts.spaces_in_words,
+                    self.numbers.is_some(),
+                )?;
                 let e = n.range.end;
+                self.last_number = Some(n);
                 Some(e)
             }
             b'=' if self.opts.assign_words && i == letter_at + 1 => {
@@ -270,6 +283,10 @@ impl Lexer<'_, '_> {
                 if j == i + 1 {
                     None
                 } else {
+                    if self.numbers.is_some() {
+                        self.last_number =
+                            number_at(src, i + 1, j, false).filter(|n| n.range.end == j);
+                    }
                     Some(j)
                 }
             }
@@ -408,6 +425,7 @@ impl Lexer<'_, '_> {
                         Some(e) => {
                             i = e;
                             self.push(TokenKind::Word, start, i);
+                            self.hand_over_number();
                         }
                         None => {
                             i += 1;
@@ -481,6 +499,7 @@ impl Lexer<'_, '_> {
                                     i = e;
                                 } else {
                                     self.push(TokenKind::Word, start, i);
+                                    self.hand_over_number();
                                 }
                             }
                             None => {
@@ -506,6 +525,13 @@ impl Lexer<'_, '_> {
                 }
             }
             at_block_start = false;
+        }
+    }
+
+    /// Gives the value of the word just pushed to the caller that asked for numbers.
+    fn hand_over_number(&mut self) {
+        if let (Some(nums), Some(n)) = (self.numbers.as_mut(), self.last_number.take()) {
+            nums.push((self.tokens.len() - 1, n));
         }
     }
 
@@ -542,6 +568,19 @@ pub fn lex_line(
     tokens: &mut Vec<Token>,
     diags: &mut Vec<Diagnostic>,
 ) -> usize {
+    lex_line_numbers(src, pos, opts, tokens, diags, None)
+}
+
+/// [`lex_line`], also handing over the value of every numeric word as (index of its
+/// token in `tokens`, number), so the interpreter scans each number once.
+pub fn lex_line_numbers<'b>(
+    src: &[u8],
+    pos: usize,
+    opts: &LexOptions,
+    tokens: &'b mut Vec<Token>,
+    diags: &'b mut Vec<Diagnostic>,
+    numbers: Option<&'b mut Vec<(usize, Number)>>,
+) -> usize {
     let end = line_end(src, pos);
     let mut lx = Lexer {
         src,
@@ -549,6 +588,8 @@ pub fn lex_line(
         opts,
         tokens,
         diags,
+        numbers,
+        last_number: None,
     };
     lx.run(pos);
     if end < src.len() {

@@ -9,7 +9,7 @@
 
 mod lexer;
 
-pub use lexer::{lex_line, number_at, LexOptions, Number};
+pub use lexer::{lex_line, lex_line_numbers, number_at, LexOptions, Number};
 
 use std::ops::Range;
 
