@@ -260,6 +260,8 @@ struct PlaneMove {
     orig_after: Position,
     spaced: bool,
     lower: bool,
+    /// Units in force at the positioning block.
+    units: crate::units::Units,
 }
 
 struct Rewriter<'d, F> {
@@ -498,6 +500,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 orig_after: v.after,
                 spaced: ctx.spaced,
                 lower: ctx.lower,
+                units: self.units,
             });
         } else if motion == Motion::Arc {
             self.plane = None;
@@ -544,6 +547,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             return false;
         };
         self.patches.drain(pm.patches.clone());
+        // The positioning block is written in its own units (G20/G21 may stand between it
+        // and the plunge): convert the target there and the written values back.
+        let to_pm = self.units.factor_to(pm.units);
+        let xy = [xy[0] * to_pm, xy[1] * to_pm];
+        let here_units = std::mem::replace(&mut self.units, pm.units);
         let mut ins = String::new();
         let sib = Self::sibling(&pm.slots);
         for a in 0..3 {
@@ -573,9 +581,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 )
             };
             if a < 2 {
-                self.cpos[a] = Some(w);
+                self.cpos[a] = Some(w / to_pm);
             }
         }
+        self.units = here_units;
         self.flush(pm.insert_at, ins);
         // The positioning block now belongs to this hole: it stays claimed (`self.plane`
         // stays empty), so a later hole reached from it (a retract and a second plunge)

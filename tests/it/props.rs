@@ -220,7 +220,10 @@ fn check_move(
     for (i, (p, q)) in m0.iter().zip(&m1).enumerate() {
         for k in 0..3 {
             let ok = match (p[k], q[k]) {
-                (Some(x), Some(y)) => (x - y).abs() <= 1e-6,
+                // G90 words are untouched; a G91 increment recomputed after a G20/G21
+                // switch is rounded to the block's resolution, so it may land up to half
+                // an inch unit (0.00005 in) off.
+                (Some(x), Some(y)) => (x - y).abs() <= 0.5e-4 + 1e-9,
                 (None, _) => true,
                 (Some(_), None) => false,
             };
