@@ -2,35 +2,10 @@
 //! the message (snapshots, with the temporary folder shown as `[DIR]`) and that no
 //! output file exists afterwards. Each case runs in a `TempDir` copy of a sample.
 
-use crate::common::{root, snapshot_settings};
+use crate::common::{bin, files, sample_copy, snapshot_settings};
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_holecomp"))
-}
-
-fn sample_copy(name: &str) -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    for e in fs::read_dir(root().join("samples").join(name)).unwrap() {
-        let p = e.unwrap().path();
-        if p.to_string_lossy().contains(".corrected.") {
-            continue;
-        }
-        fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-    }
-    dir
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
+use std::process::Output;
 
 /// Replaces `from` by `to` in `dir/file` (once; `from` must be there).
 fn edit(dir: &Path, file: &str, from: &str, to: &str) {

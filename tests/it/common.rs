@@ -265,3 +265,32 @@ pub fn shift(h: &DrillPoint) -> [f64; 3] {
 pub fn resolution(d: &Dialect, units: Units) -> f64 {
     10f64.powi(-(d.min_decimals(units) as i32))
 }
+
+/// The holecomp binary built for the tests.
+pub fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_holecomp"))
+}
+
+/// A copy of a sample folder in a temporary folder (outputs land there), without any
+/// corrected outputs a developer left beside the sample.
+pub fn sample_copy(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for e in fs::read_dir(root().join("samples").join(name)).unwrap() {
+        let p = e.unwrap().path();
+        if p.to_string_lossy().contains(".corrected.") {
+            continue;
+        }
+        fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
+/// The names of the files in `dir`, sorted.
+pub fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}

@@ -1,43 +1,11 @@
 //! The main job end to end: corrected samples (snapshots and re-parsed positions), the
 //! stamp, limits, and refusals that must leave nothing on disk.
 
-use crate::common::snapshot_settings;
+use crate::common::{bin, files, root, sample_copy, snapshot_settings};
 use holecomp::correct::{correct, Models};
 use holecomp::dialect::Dialect;
 use holecomp::report::{diff::Color, Report};
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_holecomp"))
-}
-
-/// Copies a sample folder into a temporary folder (so outputs land there).
-fn sample_copy(name: &str) -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    for e in fs::read_dir(root().join("samples").join(name)).unwrap() {
-        let p = e.unwrap().path();
-        if p.to_string_lossy().contains(".corrected.") {
-            continue;
-        }
-        fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-    }
-    dir
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
 
 fn run_sample(name: &str, program: &str) -> (String, String) {
     let dir = root().join("samples").join(name);

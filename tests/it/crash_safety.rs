@@ -3,7 +3,7 @@
 //! the OS error with the path, and a failed commit puts back what it already renamed.
 //! The tmpfs and `chattr +i` cases need root; without it they say so and skip.
 
-use crate::common::root;
+use crate::common::{files, root};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -16,15 +16,6 @@ fn correct(args: &[&std::ffi::OsStr]) -> Output {
         .args(args)
         .output()
         .unwrap()
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 /// Unmounts (or clears the immutable flag) when the test ends, however it ends.

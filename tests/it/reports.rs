@@ -2,7 +2,7 @@
 //! against its schema (`schemas/report.schema.json`), the HTML's escaping and
 //! self-containment, `--print-diff` and `--color`, and the HTML in headless Chromium.
 
-use crate::common::{root, snapshot_settings};
+use crate::common::{bin, root, sample_copy, snapshot_settings};
 use holecomp::correct::{correct, Corrected, Models};
 use holecomp::dialect::Dialect;
 use holecomp::report::{diff::Color, Report};
@@ -516,19 +516,6 @@ fn html_renders_in_headless_chromium_without_console_errors() {
 }
 
 // ---- CLI: --print-diff and --color -----------------------------------------------------
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_holecomp"))
-}
-
-fn sample_copy(name: &str) -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    for e in fs::read_dir(root().join("samples").join(name)).unwrap() {
-        let p = e.unwrap().path();
-        fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-    }
-    dir
-}
 
 #[test]
 fn print_diff_follows_color_and_report_files_are_never_coloured() {
