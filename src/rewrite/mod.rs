@@ -364,6 +364,37 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         }
     }
 
+    /// [`Rewriter::put`] of an absolute `desired` relative to `origin` (0 in G90, the
+    /// position an increment starts from in G91); `implied` is raw, as `put` takes it.
+    /// Returns the absolute value in force afterwards.
+    #[allow(clippy::too_many_arguments)]
+    fn put_from(
+        &mut self,
+        letter: u8,
+        slot: Option<&Slot>,
+        desired: f64,
+        origin: f64,
+        implied: Option<f64>,
+        force: bool,
+        ins: &mut String,
+        spaced: bool,
+        lower: bool,
+        sib: Style,
+    ) -> f64 {
+        origin
+            + self.put(
+                letter,
+                slot,
+                desired - origin,
+                implied,
+                force,
+                ins,
+                spaced,
+                lower,
+                sib,
+            )
+    }
+
     fn sibling(slots: &[Option<Slot>]) -> Style {
         slots
             .iter()
@@ -435,26 +466,14 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                         }
                     }
                     match (v.incremental, before_c[a]) {
-                        (true, Some(c)) => {
-                            let w = self.put(
-                                LETTERS[a],
-                                Some(s),
-                                goal - c,
-                                None,
-                                false,
-                                &mut ins,
-                                ctx.spaced,
-                                ctx.lower,
-                                sib,
-                            );
-                            self.cpos[a] = Some(c + w);
-                        }
                         (true, None) => self.cpos[a] = None,
-                        (false, _) => {
-                            let w = self.put(
+                        (inc, before) => {
+                            let origin = if inc { before.unwrap_or(0.0) } else { 0.0 };
+                            let w = self.put_from(
                                 LETTERS[a],
                                 Some(s),
                                 goal,
+                                origin,
                                 None,
                                 false,
                                 &mut ins,
@@ -471,12 +490,12 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                     if a < 2 && plane_move && motion != Motion::Arc {
                         if let Some(c) = before_c[a] {
                             if (c - orig).abs() >= tol {
-                                let value = if v.incremental { orig - c } else { orig };
-                                let w = self.put(
-                                    LETTERS[a], None, value, None, true, &mut ins, ctx.spaced,
-                                    ctx.lower, sib,
+                                let origin = if v.incremental { c } else { 0.0 };
+                                let w = self.put_from(
+                                    LETTERS[a], None, orig, origin, None, true, &mut ins,
+                                    ctx.spaced, ctx.lower, sib,
                                 );
-                                self.cpos[a] = Some(if v.incremental { c + w } else { w });
+                                self.cpos[a] = Some(w);
                             }
                         } else {
                             self.cpos[a] = Some(orig);
@@ -562,24 +581,16 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 continue;
             }
             let base = pm.before[a];
-            let w = if pm.incremental {
-                let Some(b) = base else { continue };
-                b + self.put(
-                    LETTERS[a],
-                    slot,
-                    desired - b,
-                    Some(0.0),
-                    false,
-                    &mut ins,
-                    pm.spaced,
-                    pm.lower,
-                    sib,
-                )
-            } else {
-                self.put(
-                    LETTERS[a], slot, desired, base, false, &mut ins, pm.spaced, pm.lower, sib,
-                )
+            let origin = match (pm.incremental, base) {
+                (true, Some(b)) => b,
+                (true, None) => continue,
+                (false, _) => 0.0,
             };
+            let implied = base.map(|b| b - origin);
+            let w = self.put_from(
+                LETTERS[a], slot, desired, origin, implied, false, &mut ins, pm.spaced, pm.lower,
+                sib,
+            );
             if a < 2 {
                 self.cpos[a] = Some(w / to_pm);
             }
@@ -601,31 +612,22 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         let slot = ctx.slots[2].clone();
         let (spaced, lower) = (ctx.spaced, ctx.lower);
         let w = match (v.incremental, self.cpos[2]) {
-            (true, Some(b)) => Some(
-                b + self.put(
+            (true, None) => None,
+            (inc, before) => {
+                let origin = if inc { before.unwrap_or(0.0) } else { 0.0 };
+                Some(self.put_from(
                     b'Z',
                     slot.as_ref(),
-                    desired - b,
+                    desired,
+                    origin,
                     None,
                     true,
                     &mut ins,
                     spaced,
                     lower,
                     sib,
-                ),
-            ),
-            (true, None) => None,
-            (false, _) => Some(self.put(
-                b'Z',
-                slot.as_ref(),
-                desired,
-                None,
-                true,
-                &mut ins,
-                spaced,
-                lower,
-                sib,
-            )),
+                ))
+            }
         };
         self.flush(ctx.insert_at, ins);
         self.cpos[2] = w;
@@ -690,90 +692,53 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         let old_z = self.cpos[2];
         // R first: in G91 Z is measured from it. Inserted words still read X Y Z R.
         let (mut ins_r, mut ins_z) = (String::new(), String::new());
-        let r_c = if inc {
-            let b = base?;
-            b + self.put(
-                b'R',
-                slots[3].as_ref(),
-                t.r - b,
-                self.c_cycle_r,
-                false,
-                &mut ins_r,
-                spaced,
-                lower,
-                sib,
-            )
-        } else {
-            self.put(
-                b'R',
-                slots[3].as_ref(),
-                t.r,
-                self.c_cycle_r,
-                false,
-                &mut ins_r,
-                spaced,
-                lower,
-                sib,
-            )
-        };
-        self.c_cycle_r = Some(if inc { r_c - base? } else { r_c });
-        let z_c = if inc {
-            r_c + self.put(
-                b'Z',
-                slots[2].as_ref(),
-                t.z - r_c,
-                self.c_cycle_z,
-                false,
-                &mut ins_z,
-                spaced,
-                lower,
-                sib,
-            )
-        } else {
-            self.put(
-                b'Z',
-                slots[2].as_ref(),
-                t.z,
-                self.c_cycle_z,
-                false,
-                &mut ins_z,
-                spaced,
-                lower,
-                sib,
-            )
-        };
-        self.c_cycle_z = Some(if inc { z_c - r_c } else { z_c });
+        let r_origin = if inc { base? } else { 0.0 };
+        let r_c = self.put_from(
+            b'R',
+            slots[3].as_ref(),
+            t.r,
+            r_origin,
+            self.c_cycle_r,
+            false,
+            &mut ins_r,
+            spaced,
+            lower,
+            sib,
+        );
+        self.c_cycle_r = Some(r_c - r_origin);
+        let z_origin = if inc { r_c } else { 0.0 };
+        let z_c = self.put_from(
+            b'Z',
+            slots[2].as_ref(),
+            t.z,
+            z_origin,
+            self.c_cycle_z,
+            false,
+            &mut ins_z,
+            spaced,
+            lower,
+            sib,
+        );
+        self.c_cycle_z = Some(z_c - z_origin);
         for a in 0..2 {
             let desired = [t.x, t.y][a];
             // In G90 the hole's X/Y are written whether or not the corrected program's
             // position before it is known (a first cycle block with no move before it);
             // only an increment needs it.
-            let w = if inc {
-                let c = self.cpos[a]?;
-                c + self.put(
-                    LETTERS[a],
-                    slots[a].as_ref(),
-                    desired - c,
-                    Some(0.0),
-                    force_xy,
-                    ins,
-                    spaced,
-                    lower,
-                    sib,
-                )
-            } else {
-                self.put(
-                    LETTERS[a],
-                    slots[a].as_ref(),
-                    desired,
-                    self.cpos[a],
-                    force_xy,
-                    ins,
-                    spaced,
-                    lower,
-                    sib,
-                )
-            };
+            let origin = if inc { self.cpos[a]? } else { 0.0 };
+            let implied = self.cpos[a].map(|c| c - origin);
+            let w = self.put_from(
+                LETTERS[a],
+                slots[a].as_ref(),
+                desired,
+                origin,
+                implied,
+                force_xy,
+                ins,
+                spaced,
+                lower,
+                sib,
+            );
             self.cpos[a] = Some(w);
         }
         ins.push_str(&ins_z);
@@ -948,35 +913,28 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             for a in 0..2 {
                 let slot = ctx.slots[a].clone();
                 let desired = [t.x, t.y][a];
-                if v.incremental {
-                    if let Some(b) = before[a] {
-                        let w = self.put(
-                            LETTERS[a],
-                            slot.as_ref(),
-                            desired - b,
-                            Some(0.0),
-                            false,
-                            &mut ins,
-                            ctx.spaced,
-                            ctx.lower,
-                            sib,
-                        );
-                        self.cpos[a] = Some(b + w);
-                    }
-                } else {
-                    let w = self.put(
-                        LETTERS[a],
-                        slot.as_ref(),
-                        desired,
-                        before[a],
-                        false,
-                        &mut ins,
-                        ctx.spaced,
-                        ctx.lower,
-                        sib,
-                    );
-                    self.cpos[a] = Some(w);
+                if v.incremental && before[a].is_none() {
+                    continue;
                 }
+                let origin = if v.incremental {
+                    before[a].unwrap_or(0.0)
+                } else {
+                    0.0
+                };
+                let implied = before[a].map(|b| b - origin);
+                let w = self.put_from(
+                    LETTERS[a],
+                    slot.as_ref(),
+                    desired,
+                    origin,
+                    implied,
+                    false,
+                    &mut ins,
+                    ctx.spaced,
+                    ctx.lower,
+                    sib,
+                );
+                self.cpos[a] = Some(w);
             }
             if let Some(s) = &ctx.slots[2] {
                 self.cpos[2] = if v.incremental {
