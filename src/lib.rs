@@ -60,6 +60,8 @@
 #![allow(clippy::needless_range_loop)]
 // No function over 150 lines (the threshold is in clippy.toml): one idea per function.
 #![warn(clippy::too_many_lines)]
+// A type a public item hands out can be named by the embedder who receives it.
+#![warn(unnameable_types)]
 
 pub mod correct;
 pub mod dialect;

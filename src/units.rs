@@ -14,7 +14,7 @@ pub enum Units {
 
 impl Units {
     /// Millimetres per one of this unit.
-    pub fn mm_per_unit(self) -> f64 {
+    pub(crate) fn mm_per_unit(self) -> f64 {
         match self {
             Units::Mm => 1.0,
             Units::Inch => 25.4,
@@ -28,7 +28,7 @@ impl Units {
 
     /// Fewest digits after the decimal point a changed coordinate may have:
     /// the controller's resolution (0.001 mm, 0.0001 inch).
-    pub fn min_decimals(self) -> usize {
+    pub(crate) fn min_decimals(self) -> usize {
         match self {
             Units::Mm => 3,
             Units::Inch => 4,

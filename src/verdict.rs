@@ -27,7 +27,7 @@ use serde::Serialize;
 pub const MIN_CHECK_HOLES: usize = 2;
 
 /// A component's surface explaining less than this share of the variance is a `warn`.
-pub const MIN_R_SQUARED: f64 = 0.5;
+pub(crate) const MIN_R_SQUARED: f64 = 0.5;
 
 /// How good a model or the job is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Hash)]
@@ -44,7 +44,7 @@ pub enum Level {
 
 impl Level {
     /// `ok`, `warn`, `fail`.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Level::Ok => "ok",
             Level::Warn => "warn",

@@ -13,7 +13,7 @@ use std::path::Path;
 pub type Code = u32;
 
 /// Turns `"G81"`, `"g51.1"` or `"M30"` into its letter and [`Code`].
-pub fn parse_code(s: &str) -> Option<(u8, Code)> {
+pub(crate) fn parse_code(s: &str) -> Option<(u8, Code)> {
     let b = s.as_bytes();
     if b.len() < 2 || !b[0].is_ascii_alphabetic() {
         return None;
@@ -27,7 +27,7 @@ pub fn parse_code(s: &str) -> Option<(u8, Code)> {
 
 /// The [`Code`] of a word value (`81.0` → 810, `84.2` → 842): exactly the number
 /// written, so `80.96`, `-1` or `81.05` are no code at all (None), never rounded to one.
-pub fn code_of(v: f64) -> Option<Code> {
+pub(crate) fn code_of(v: f64) -> Option<Code> {
     let t = v * 10.0;
     let r = t.round();
     if v.is_sign_negative() || !(0.0..=1.0e6).contains(&r) || (t - r).abs() > 1e-6 {
@@ -37,14 +37,14 @@ pub fn code_of(v: f64) -> Option<Code> {
 }
 
 /// Writes a code back as text (`810` → `"81"`, `511` → `"51.1"`).
-pub fn code_name(letter: u8, c: Code) -> String {
+pub(crate) fn code_name(letter: u8, c: Code) -> String {
     CodeName(letter, c).to_string()
 }
 
 /// A G or M code as written (`G81`, `G84.2`), formatted only when shown: the interpreter
 /// names the cycle of every block in its messages, and most blocks have none.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct CodeName(pub u8, pub Code);
+pub(crate) struct CodeName(pub u8, pub Code);
 
 impl std::fmt::Display for CodeName {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -216,7 +216,7 @@ pub struct CycleCall {
 
 impl CycleCall {
     /// Position of parameter `name` in the argument list.
-    pub fn index_of(&self, name: &str) -> Option<usize> {
+    pub(crate) fn index_of(&self, name: &str) -> Option<usize> {
         self.params.iter().position(|p| p == name)
     }
 }

@@ -41,6 +41,8 @@ struct Parameters {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CycleFile {
+    // The cycle's name documents the TOML; holecomp names a cycle by its number.
+    #[allow(dead_code)]
     name: String,
     #[serde(default)]
     refuse_nonzero: BTreeMap<String, String>,
@@ -57,18 +59,16 @@ struct Refuse {
 
 /// A drilling cycle holecomp interprets.
 #[derive(Clone, Debug)]
-pub struct Cycle {
+pub(crate) struct Cycle {
     /// Its number (200).
     pub number: u32,
-    /// Its name (`DRILLING`).
-    pub name: String,
     /// Parameters (Q numbers) that must be 0, and why.
     pub refuse_nonzero: Vec<(u32, String)>,
 }
 
 /// The compiled grammar.
 #[derive(Clone, Debug)]
-pub struct Grammar {
+pub(crate) struct Grammar {
     /// `heidenhain`.
     pub name: String,
     /// One line for people.
@@ -114,7 +114,7 @@ fn q_number(s: &str) -> u32 {
 
 impl Grammar {
     /// The shipped grammar.
-    pub fn get() -> &'static Grammar {
+    pub(crate) fn get() -> &'static Grammar {
         static G: OnceLock<Grammar> = OnceLock::new();
         G.get_or_init(|| {
             let f: File = toml::from_str(TEXT).expect("grammars/heidenhain.toml is valid");
@@ -132,7 +132,6 @@ impl Grammar {
                     .into_iter()
                     .map(|(number, c)| Cycle {
                         number: n(&number),
-                        name: c.name,
                         refuse_nonzero: c
                             .refuse_nonzero
                             .into_iter()
@@ -156,12 +155,12 @@ impl Grammar {
     }
 
     /// The index of cycle `number` in [`Grammar::cycles`].
-    pub fn cycle_index(&self, number: u32) -> Option<usize> {
+    pub(crate) fn cycle_index(&self, number: u32) -> Option<usize> {
         self.cycles.iter().position(|c| c.number == number)
     }
 
     /// Decimals of the resolution in `u`.
-    pub fn min_decimals(&self, u: crate::units::Units) -> usize {
+    pub(crate) fn min_decimals(&self, u: crate::units::Units) -> usize {
         match u {
             crate::units::Units::Mm => self.resolution.0,
             crate::units::Units::Inch => self.resolution.1,

@@ -42,7 +42,7 @@ pub struct Tok {
 
 impl Tok {
     /// Its byte range.
-    pub fn range(&self) -> Range<usize> {
+    pub(crate) fn range(&self) -> Range<usize> {
         self.start as usize..self.end as usize
     }
 

@@ -4,14 +4,14 @@
 //! own interpreter and writer ([`program`]) and its point-table reader ([`table`]); they
 //! yield the same [`DrillPoint`]s and [`Patch`]es as the word-address side, so the job
 //! ([`crate::correct`]), the models and the reports are shared. What data can carry
-//! (cycles, refusals, resolution) is in `grammars/heidenhain.toml` ([`grammar`]).
+//! (cycles, refusals, resolution) is in `grammars/heidenhain.toml`, compiled by the `grammar` module.
 //!
 //! Semantics (see the README): a hole's X/Y is the position where the cycle is called;
 //! its Z is the bottom, surface + depth (`Q203 + Q201`), its R the set-up clearance height
 //! (`Q203 + Q200`), as the word-address side reports Z and R. In a `PATTERN DEF` point or
 //! a point-table row, Z is that point's surface, added to `Q203`.
 
-pub mod grammar;
+pub(crate) mod grammar;
 pub mod lex;
 pub mod program;
 pub mod table;
@@ -77,7 +77,7 @@ pub fn dialect() -> Dialect {
 
 /// The "cycle" of a point-table row listed or corrected on its own (the table knows no
 /// cycle: its holes are at the rows' surface points).
-pub const TABLE_ROW: &str = "PNT";
+pub(crate) const TABLE_ROW: &str = "PNT";
 
 /// Whether `path` is a point table (by extension).
 pub fn is_table_path(path: &std::path::Path) -> bool {
@@ -97,7 +97,8 @@ pub fn table_holes(src: &[u8]) -> (Vec<DrillPoint>, Vec<Diagnostic>) {
     table_holes_stated(src, None)
 }
 
-/// [`table_holes`] with the units stated on the command line ([`table::parse_stated`]).
+/// [`table_holes`] with the units stated on the command line (checked against the
+/// table's `BEGIN` line).
 pub fn table_holes_stated(src: &[u8], stated: Option<Units>) -> (Vec<DrillPoint>, Vec<Diagnostic>) {
     let (t, diags) = table::parse_stated(src, stated);
     let units = t.units.unwrap_or(crate::units::Units::Mm);
@@ -128,7 +129,7 @@ pub fn table_holes_stated(src: &[u8], stated: Option<Units>) -> (Vec<DrillPoint>
 
 /// The front end for Klartext bytes without a file name: a point table when its first
 /// line is a `BEGIN name .PNT` line, else a program without point tables.
-pub fn front_for_bytes(src: &[u8]) -> Box<dyn FrontEnd> {
+pub(crate) fn front_for_bytes(src: &[u8]) -> Box<dyn FrontEnd> {
     let first = src
         .split(|b| *b == b'\n' || *b == b'\r')
         .find(|l| l.iter().any(|b| !b.is_ascii_whitespace()))

@@ -9,7 +9,7 @@ use std::ops::Range;
 
 /// One value of a row, with where it stands.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Field {
+pub(crate) struct Field {
     /// Its value.
     pub value: f64,
     /// The number's bytes in the table.
@@ -23,7 +23,7 @@ pub struct Field {
 
 /// A visible point of the table.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Row {
+pub(crate) struct Row {
     /// 1-based line in the table.
     pub line: u32,
     /// Byte offset of the row.
@@ -34,7 +34,7 @@ pub struct Row {
 
 /// A parsed point table.
 #[derive(Clone, Debug, Default)]
-pub struct Table {
+pub(crate) struct Table {
     /// Its units.
     pub units: Option<Units>,
     /// The visible rows, in order.
@@ -43,7 +43,7 @@ pub struct Table {
 
 impl Row {
     /// The point's coordinate `a` (0 when the field is blank).
-    pub fn coord(&self, a: usize) -> f64 {
+    pub(crate) fn coord(&self, a: usize) -> f64 {
         self.xyz[a].as_ref().map_or(0.0, |f| f.value)
     }
 }
@@ -69,14 +69,14 @@ fn lines(src: &[u8]) -> Vec<Range<usize>> {
 }
 
 /// Parses a point table. Every problem is a diagnostic with its byte range.
-pub fn parse(src: &[u8]) -> (Table, Vec<Diagnostic>) {
+pub(crate) fn parse(src: &[u8]) -> (Table, Vec<Diagnostic>) {
     parse_stated(src, None)
 }
 
 /// [`parse`] with the units stated on the command line (`--units`, the program's units):
 /// a table whose BEGIN line names no units is read in them; one whose BEGIN line names
 /// other units is refused (a table is never converted).
-pub fn parse_stated(src: &[u8], stated: Option<Units>) -> (Table, Vec<Diagnostic>) {
+pub(crate) fn parse_stated(src: &[u8], stated: Option<Units>) -> (Table, Vec<Diagnostic>) {
     let mut t = Table::default();
     let mut diags = Vec::new();
     let ls = lines(src);

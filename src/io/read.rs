@@ -24,7 +24,7 @@ pub fn sidecar_text(text: &str, path: &Path) -> Result<Sidecar, SidecarError> {
 }
 
 /// Loads a user's dialect file.
-pub fn dialect_file(path: &Path) -> Result<Dialect, DialectError> {
+pub(crate) fn dialect_file(path: &Path) -> Result<Dialect, DialectError> {
     let text = std::fs::read_to_string(path).map_err(|source| DialectError::Read {
         path: path.display().to_string(),
         source,

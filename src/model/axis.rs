@@ -30,10 +30,10 @@ use super::{Approach, Outside, TrackerPoint, Vec3};
 pub const COMMAND_TOLERANCE: f64 = 1e-6;
 
 /// Most fixed-point steps before the command iteration is declared divergent.
-pub const MAX_COMMAND_STEPS: usize = 50;
+pub(crate) const MAX_COMMAND_STEPS: usize = 50;
 
 /// Default threshold of the grid-length study (the paper's 0.02 mm).
-pub const DEFAULT_GRID_THRESHOLD: f64 = 0.02;
+pub(crate) const DEFAULT_GRID_THRESHOLD: f64 = 0.02;
 
 /// The polynomial order of the response surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -263,7 +263,7 @@ fn significance(values: &[f64], loo: Option<f64>) -> Significance {
 
 /// The fit of one error component.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ComponentFit {
+pub(crate) struct ComponentFit {
     /// `x`, `y` or `z`.
     pub component: &'static str,
     /// Whether `command_for` uses it: asked for in `components` and significant.
@@ -533,7 +533,7 @@ impl AxisFit {
 
     /// The predicted positioning error (all three components, compensated or not) at a
     /// commanded machine position, without any box check.
-    pub fn error_at(&self, commanded: &Vec3) -> Vec3 {
+    pub(crate) fn error_at(&self, commanded: &Vec3) -> Vec3 {
         Vec3::new(
             self.fits[0].surface.eval(commanded),
             self.fits[1].surface.eval(commanded),
@@ -545,7 +545,7 @@ impl AxisFit {
     }
 
     /// Whether the residual field corrects at least one component.
-    pub fn field_applied(&self) -> bool {
+    pub(crate) fn field_applied(&self) -> bool {
         self.field.as_ref().is_some_and(VectorField::any)
     }
 
@@ -554,7 +554,7 @@ impl AxisFit {
     ///
     /// The standard deviation also carries, for each compensated component, the
     /// surface's own parameter uncertainty at that position.
-    pub fn field_at(&self, commanded: &Vec3) -> (Vec3, Vec3) {
+    pub(crate) fn field_at(&self, commanded: &Vec3) -> (Vec3, Vec3) {
         let (m, mut sd) = match &self.field {
             Some(f) => f.predict(commanded),
             None => (Vec3::zeros(), Vec3::zeros()),
@@ -575,17 +575,17 @@ impl AxisFit {
 
     /// Smallest and largest commanded position of the tracker data (dropped axes have
     /// min = max).
-    pub fn measured_box(&self) -> (Vec3, Vec3) {
+    pub(crate) fn measured_box(&self) -> (Vec3, Vec3) {
         (self.box_min, self.box_max)
     }
 
     /// The fits of the x, y and z components.
-    pub fn components(&self) -> &[ComponentFit] {
+    pub(crate) fn components(&self) -> &[ComponentFit] {
         &self.fits
     }
 
     /// The nearest point of the measured box (varying axes only).
-    pub fn clamp_to_box(&self, p: &Vec3) -> Vec3 {
+    pub(crate) fn clamp_to_box(&self, p: &Vec3) -> Vec3 {
         let mut q = *p;
         for &k in &self.varying {
             q[k] = q[k].clamp(self.box_min[k], self.box_max[k]);

@@ -92,7 +92,7 @@ pub enum SagError {
 
 impl SagDirection {
     /// The frame from the span axis, the fitted plane and gravity (unit).
-    pub fn new(
+    pub(crate) fn new(
         span_axis: usize,
         plane: &PlaneFit,
         gravity: Vec3,
@@ -142,7 +142,7 @@ pub struct OutsideSupports {
 
 /// How a point beyond the supports was treated.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub enum SupportFlag {
+pub(crate) enum SupportFlag {
     /// The beam polynomial was evaluated beyond the support.
     Extrapolated {
         /// Distance beyond the nearer support.
@@ -157,7 +157,7 @@ pub enum SupportFlag {
 
 /// The span: where the supports are.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Span {
+pub(crate) struct Span {
     /// Program axis along the span.
     pub axis: usize,
     /// Coordinate of the hinged end.
@@ -168,7 +168,7 @@ pub struct Span {
 
 impl Span {
     /// The span of the gravity options.
-    pub fn from_options(g: &GravityOptions) -> Span {
+    pub(crate) fn from_options(g: &GravityOptions) -> Span {
         Span {
             axis: g.span_axis,
             hinged: g.supports[0],
@@ -177,17 +177,17 @@ impl Span {
     }
 
     /// Length `l`.
-    pub fn length(&self) -> f64 {
+    pub(crate) fn length(&self) -> f64 {
         (self.rolling - self.hinged).abs()
     }
 
     /// Distance `h` from the hinged end towards the rolling end.
-    pub fn h(&self, p: Vec3) -> f64 {
+    pub(crate) fn h(&self, p: Vec3) -> f64 {
         (p[self.axis] - self.hinged) * (self.rolling - self.hinged).signum()
     }
 
     /// `f(h)` at `p`, following `outside` beyond the supports.
-    pub fn shape(
+    pub(crate) fn shape(
         &self,
         p: Vec3,
         outside: Outside,
@@ -206,7 +206,7 @@ impl Span {
     }
 
     /// `f(h)` with `h` clamped to the span: for corner holes, which sit on the frames.
-    pub fn shape_clamped(&self, p: Vec3) -> f64 {
+    pub(crate) fn shape_clamped(&self, p: Vec3) -> f64 {
         let l = self.length();
         f(self.h(p).clamp(0.0, l), l)
     }

@@ -28,7 +28,7 @@ use super::Vec3;
 
 /// The measurements at one target position.
 #[derive(Clone, Debug, PartialEq)]
-pub struct TargetSamples {
+pub(crate) struct TargetSamples {
     /// Commanded target position, machine coordinates.
     pub commanded: Vec3,
     /// Deviations measured on positive approach (or with no direction given).
@@ -40,7 +40,7 @@ pub struct TargetSamples {
 /// Why the figures cannot be computed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum IsoError {
+pub(crate) enum IsoError {
     /// No target has the repeats the figures need.
     #[error(
         "no target position was measured at least twice in each approach direction: ISO 230-2 \
@@ -129,7 +129,7 @@ fn min_of(it: impl Iterator<Item = f64>) -> f64 {
 /// only targets with at least two runs in each direction count. Unidirectional data needs
 /// at least two runs per target. Targets short of runs are left out (the caller can compare
 /// `targets.len()`).
-pub fn figures(samples: &[TargetSamples]) -> Result<Iso230Figures, IsoError> {
+pub(crate) fn figures(samples: &[TargetSamples]) -> Result<Iso230Figures, IsoError> {
     let bidirectional = samples.iter().any(|t| !t.down.is_empty());
     let used: Vec<&TargetSamples> = samples
         .iter()

@@ -11,7 +11,7 @@ pub type Vec3 = nalgebra::Vector3<f64>;
 
 /// The names of the three axes, in index order (0 = X, 1 = Y, 2 = Z), as the sidecar
 /// and the reports write them.
-pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+pub(crate) const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
 
 /// What a reference hole is used for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Hash)]
@@ -53,7 +53,7 @@ pub struct ReferenceHole {
 
 impl ReferenceHole {
     /// Measured minus nominal.
-    pub fn error(&self) -> Vec3 {
+    pub(crate) fn error(&self) -> Vec3 {
         self.measured - self.nominal
     }
 }
@@ -84,7 +84,7 @@ pub struct TrackerPoint {
 
 impl TrackerPoint {
     /// Positioning error: measured minus commanded.
-    pub fn error(&self) -> Vec3 {
+    pub(crate) fn error(&self) -> Vec3 {
         self.measured - self.commanded
     }
 }
@@ -103,11 +103,11 @@ pub enum Outside {
 }
 
 pub mod axis;
-pub(crate) mod bilinear;
+pub mod bilinear;
 pub mod gravity;
-pub(crate) mod iso230;
-pub(crate) mod plane;
+pub mod iso230;
+pub mod plane;
 pub mod residual;
 pub mod solvers;
-pub(crate) mod surface;
+pub mod surface;
 pub mod workpiece;

@@ -39,7 +39,7 @@ pub enum PlaneError {
 }
 
 /// Fits a plane by total least squares.
-pub fn fit_plane(points: &[Vec3]) -> Result<PlaneFit, PlaneError> {
+pub(crate) fn fit_plane(points: &[Vec3]) -> Result<PlaneFit, PlaneError> {
     let n = points.len();
     if n < 3 {
         return Err(PlaneError::TooFew(n));

@@ -40,7 +40,7 @@ fn white_likelihood(values: &[f64]) -> f64 {
 }
 
 /// Fewest fitting points a field is fitted on.
-pub const MIN_POINTS: usize = 4;
+pub(crate) const MIN_POINTS: usize = 4;
 
 /// The correlation function `ρ`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Hash)]
@@ -58,14 +58,14 @@ pub enum Kernel {
 
 impl Kernel {
     /// All kernels, in the order `auto` tries them.
-    pub const ALL: [Kernel; 3] = [
+    pub(crate) const ALL: [Kernel; 3] = [
         Kernel::SquaredExponential,
         Kernel::Matern32,
         Kernel::Matern52,
     ];
 
     /// The sidecar's name.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Kernel::SquaredExponential => "squared-exponential",
             Kernel::Matern32 => "matern32",
@@ -74,7 +74,7 @@ impl Kernel {
     }
 
     /// `ρ(d)` for a scaled distance `d ≥ 0`.
-    pub fn correlation(self, d: f64) -> f64 {
+    pub(crate) fn correlation(self, d: f64) -> f64 {
         match self {
             Kernel::SquaredExponential => (-0.5 * d * d).exp(),
             Kernel::Matern32 => {
@@ -122,7 +122,7 @@ pub enum Select {
 
 impl Select {
     /// The sidecar's name.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Select::LeaveOneOut => "leave-one-out",
             Select::Likelihood => "likelihood",
@@ -169,10 +169,10 @@ pub enum GpError {
 
 mod gp;
 
-pub use gp::GpField;
+pub(crate) use gp::GpField;
 
 /// Root mean square (0 for none).
-pub fn rms(v: &[f64]) -> f64 {
+pub(crate) fn rms(v: &[f64]) -> f64 {
     if v.is_empty() {
         0.0
     } else {
@@ -215,7 +215,7 @@ pub struct ComponentFieldReport {
 
 /// A component's fit: the field (when fitted) and its report.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ComponentField {
+pub(crate) struct ComponentField {
     /// The field, present when applied.
     pub field: Option<GpField>,
     /// The report.
@@ -225,7 +225,7 @@ pub struct ComponentField {
 /// Fits the field of one component (`name` for the report) at `points` (each of
 /// `dims` coordinates, `axes` their names) with residuals `values`, and decides
 /// whether it is applied.
-pub fn fit_component(
+pub(crate) fn fit_component(
     name: &'static str,
     axes: &[&str],
     points: &[Vec<f64>],
@@ -342,7 +342,7 @@ pub fn fit_component(
 /// A fitted residual field over three components (x, y, z of the error), each on or
 /// off; `axes` names the input coordinates taken from a 3-vector.
 #[derive(Clone, Debug, PartialEq)]
-pub struct VectorField {
+pub(crate) struct VectorField {
     /// Input coordinate indices (0 = x, 1 = y, 2 = z) of a position.
     pub inputs: Vec<usize>,
     /// Per component x, y, z.
@@ -357,7 +357,7 @@ const NAMES: [&str; 3] = ["x", "y", "z"];
 impl VectorField {
     /// Fits one field per component where `fit[k]` is true, on positions `at` (only the
     /// `inputs` coordinates are used) with residual vectors `residuals`.
-    pub fn fit(
+    pub(crate) fn fit(
         inputs: &[usize],
         at: &[super::Vec3],
         residuals: &[super::Vec3],
@@ -410,13 +410,13 @@ impl VectorField {
     }
 
     /// Whether any component is applied.
-    pub fn any(&self) -> bool {
+    pub(crate) fn any(&self) -> bool {
         self.components.iter().any(|c| c.field.is_some())
     }
 
     /// Mean and standard deviation of each component at `p`: the field's where it is
     /// on; where it is off, mean zero and [`off_sd`](Self::off_sd).
-    pub fn predict(&self, p: &super::Vec3) -> (super::Vec3, super::Vec3) {
+    pub(crate) fn predict(&self, p: &super::Vec3) -> (super::Vec3, super::Vec3) {
         let q: Vec<f64> = self.inputs.iter().map(|&k| p[k]).collect();
         let mut mean = super::Vec3::zeros();
         let mut sd = self.off_sd;
@@ -431,7 +431,7 @@ impl VectorField {
     }
 
     /// The mean of each component at `p` (zero where off).
-    pub fn predict_mean(&self, p: &super::Vec3) -> super::Vec3 {
+    pub(crate) fn predict_mean(&self, p: &super::Vec3) -> super::Vec3 {
         let q: Vec<f64> = self.inputs.iter().map(|&k| p[k]).collect();
         let mut mean = super::Vec3::zeros();
         for (k, c) in self.components.iter().enumerate() {
@@ -443,12 +443,12 @@ impl VectorField {
     }
 
     /// The component reports.
-    pub fn reports(&self) -> Vec<ComponentFieldReport> {
+    pub(crate) fn reports(&self) -> Vec<ComponentFieldReport> {
         self.components.iter().map(|c| c.report.clone()).collect()
     }
 
     /// The input axes' names.
-    pub fn input_names(&self) -> Vec<&'static str> {
+    pub(crate) fn input_names(&self) -> Vec<&'static str> {
         self.inputs.iter().map(|&k| NAMES[k]).collect()
     }
 }

@@ -45,7 +45,7 @@ impl SolverKind {
     ];
 
     /// The name as written in the sidecar.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             SolverKind::Average => "average",
             SolverKind::LeastSquares => "least-squares",
@@ -64,7 +64,7 @@ impl std::fmt::Display for SolverKind {
 
 /// The data of the coefficient fit.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SagData {
+pub(crate) struct SagData {
     /// Shape value `x_i` of each interior hole (sag per unit coefficient).
     pub x: Vec<f64>,
     /// Gravity error `b_i` of each interior hole.
@@ -75,7 +75,7 @@ pub struct SagData {
 
 impl SagData {
     /// The objective `F(a) = Σ‖b_i − a·x_i·d̂‖`.
-    pub fn objective(&self, a: f64) -> f64 {
+    pub(crate) fn objective(&self, a: f64) -> f64 {
         self.x
             .iter()
             .zip(&self.b)
@@ -92,7 +92,7 @@ impl SagData {
 
 /// The average solver's answer.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Average {
+pub(crate) struct Average {
     /// The coefficient.
     pub a: f64,
     /// Indices of holes skipped because they sit at a support (`x_i ≈ 0`).
@@ -101,7 +101,7 @@ pub struct Average {
 
 /// The least-squares solver's answers: both shapes of eq. 18.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct LeastSquares {
+pub(crate) struct LeastSquares {
     /// `a = Σxy / Σx²` (the model `y = a·x`): the one used.
     pub through_origin: f64,
     /// The paper's printed eq. 18, `(nΣxy − ΣxΣy) / (nΣx² − (Σx)²)`, when defined.
@@ -116,7 +116,7 @@ pub struct LeastSquares {
 pub struct NoInformation;
 
 /// Eqs. 13-14.
-pub fn average(data: &SagData) -> Result<Average, NoInformation> {
+pub(crate) fn average(data: &SagData) -> Result<Average, NoInformation> {
     let used: Vec<usize> = data.informative().collect();
     if used.is_empty() {
         return Err(NoInformation);
@@ -131,7 +131,7 @@ pub fn average(data: &SagData) -> Result<Average, NoInformation> {
 }
 
 /// Eqs. 15-18, both shapes.
-pub fn least_squares(data: &SagData) -> Result<LeastSquares, NoInformation> {
+pub(crate) fn least_squares(data: &SagData) -> Result<LeastSquares, NoInformation> {
     let xs: Vec<f64> = data.x.iter().map(|x| x.abs()).collect();
     let ys: Vec<f64> = data.b.iter().map(|b| b.norm()).collect();
     let sxx: f64 = xs.iter().map(|x| x * x).sum();
@@ -163,7 +163,7 @@ pub fn least_squares(data: &SagData) -> Result<LeastSquares, NoInformation> {
 /// non-decreasing and is bisected down to adjacent floating-point numbers. The kinks
 /// (where a term vanishes) are tried as candidates too, so a noise-free case lands on
 /// its answer exactly.
-pub fn exact(data: &SagData) -> Result<f64, NoInformation> {
+pub(crate) fn exact(data: &SagData) -> Result<f64, NoInformation> {
     let cand: Vec<f64> = data
         .informative()
         .map(|i| data.b[i].dot(&data.d) / data.x[i])
@@ -227,7 +227,7 @@ impl SplitMix64 {
     }
 
     /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -236,7 +236,7 @@ impl SplitMix64 {
     }
 
     /// Uniform in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
+    pub(crate) fn next_f64(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -248,7 +248,7 @@ impl SplitMix64 {
     }
 
     /// Uniform index below `n`.
-    pub fn below(&mut self, n: usize) -> usize {
+    pub(crate) fn below(&mut self, n: usize) -> usize {
         (self.next_f64() * n as f64) as usize % n.max(1)
     }
 }
@@ -271,7 +271,7 @@ pub struct GeneticSettings {
 /// Tournament selection, blend (BLX-0.5) crossover, Gaussian mutation whose width shrinks
 /// over the generations, two elites; the bracket's ends and middle are in the first
 /// generation. Returns the best individual ever seen.
-pub fn genetic(data: &SagData, s: &GeneticSettings) -> f64 {
+pub(crate) fn genetic(data: &SagData, s: &GeneticSettings) -> f64 {
     let [lo, hi] = s.bracket;
     if hi <= lo {
         return lo;

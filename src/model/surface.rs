@@ -20,18 +20,18 @@ use serde::Serialize;
 use super::Vec3;
 
 /// Names of the machine axes, indexed 0, 1, 2.
-pub use super::AXIS_NAMES;
+pub(crate) use super::AXIS_NAMES;
 
 /// Highest polynomial order supported.
-pub const MAX_ORDER: u8 = 4;
+pub(crate) const MAX_ORDER: u8 = 4;
 
 /// With `order = auto`, an order is only considered when the data has at least this many
 /// points per polynomial term.
-pub const AUTO_POINTS_PER_TERM: usize = 2;
+pub(crate) const AUTO_POINTS_PER_TERM: usize = 2;
 
 /// With `order = auto`, the lowest order whose leave-one-out RMSE is within this fraction
 /// of the best one wins: a higher order must earn its extra terms.
-pub const AUTO_TOLERANCE: f64 = 0.05;
+pub(crate) const AUTO_TOLERANCE: f64 = 0.05;
 
 /// Relative singular value below which the design matrix counts as rank deficient.
 const RANK_TOLERANCE: f64 = 1e-9;
@@ -154,7 +154,7 @@ pub struct DroppedAxis {
 
 /// One term of the polynomial in physical units: `coefficient · x^px · y^py · z^pz`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Term {
+pub(crate) struct Term {
     /// Powers of x, y, z.
     pub powers: [u8; 3],
     /// Coefficient, in mm^(1 − total degree) when the data is in mm.
@@ -163,7 +163,7 @@ pub struct Term {
 
 impl Term {
     /// Monomial as text, e.g. `x^2·y`, or `1` for the constant.
-    pub fn monomial(&self) -> String {
+    pub(crate) fn monomial(&self) -> String {
         let parts: Vec<String> = self
             .powers
             .iter()
@@ -185,7 +185,7 @@ impl Term {
     }
 
     /// Unit of the coefficient for data in `unit`, e.g. `mm`, `1`, `1/mm^2`.
-    pub fn unit(&self, unit: &str) -> String {
+    pub(crate) fn unit(&self, unit: &str) -> String {
         let degree: u8 = self.powers.iter().sum();
         match degree {
             0 => unit.to_string(),
@@ -218,7 +218,7 @@ pub struct FitStats {
 
 /// A fitted polynomial error surface of one component.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ResponseSurface {
+pub(crate) struct ResponseSurface {
     /// Polynomial order.
     pub order: u8,
     /// Axes fitted, with their scaling.
@@ -258,12 +258,12 @@ struct Design {
 }
 
 /// Tolerance under which two coordinates count as the same position.
-pub fn position_tolerance(min: f64, max: f64) -> f64 {
+pub(crate) fn position_tolerance(min: f64, max: f64) -> f64 {
     1e-9 * (1.0 + min.abs().max(max.abs()))
 }
 
 /// Distinct values of `values` (sorted), merging values closer than the tolerance.
-pub fn distinct_levels(values: &[f64]) -> Vec<f64> {
+pub(crate) fn distinct_levels(values: &[f64]) -> Vec<f64> {
     let mut v: Vec<f64> = values.to_vec();
     v.sort_by(|a, b| a.total_cmp(b));
     let (Some(&lo), Some(&hi)) = (v.first(), v.last()) else {
@@ -355,7 +355,7 @@ fn scaled(axes: &[usize], scales: &[AxisScale], p: &Vec3) -> Vec<f64> {
 
 /// All exponent vectors over `nvars` variables of total degree ≤ `order`, by degree and
 /// then lexicographically (highest power of the first variable first).
-pub fn monomial_powers(nvars: usize, order: u8) -> Vec<Vec<u8>> {
+pub(crate) fn monomial_powers(nvars: usize, order: u8) -> Vec<Vec<u8>> {
     fn rec(nvars: usize, remaining: u8, prefix: &mut Vec<u8>, out: &mut Vec<Vec<u8>>) {
         if prefix.len() == nvars - 1 {
             prefix.push(remaining);
@@ -377,7 +377,7 @@ pub fn monomial_powers(nvars: usize, order: u8) -> Vec<Vec<u8>> {
 }
 
 /// Number of terms of a full polynomial of `order` in `nvars` variables.
-pub fn term_count(nvars: usize, order: u8) -> usize {
+pub(crate) fn term_count(nvars: usize, order: u8) -> usize {
     monomial_powers(nvars, order).len()
 }
 
@@ -424,7 +424,7 @@ impl ResponseSurface {
     /// Fits a full polynomial of `order` to `values` at `coords` (one value per point).
     /// Repeated positions should be averaged by the caller: leave-one-out is only honest
     /// when each point is a distinct position.
-    pub fn fit(coords: &[Vec3], values: &[f64], order: u8) -> Result<Self, SurfaceError> {
+    pub(crate) fn fit(coords: &[Vec3], values: &[f64], order: u8) -> Result<Self, SurfaceError> {
         let design = Design::new(coords)?;
         Self::fit_design(&design, coords, values, order)
     }
@@ -432,7 +432,10 @@ impl ResponseSurface {
     /// Fits orders 1 to 4 and keeps the lowest order whose leave-one-out RMSE is within
     /// [`AUTO_TOLERANCE`] of the best; orders with fewer than [`AUTO_POINTS_PER_TERM`]
     /// points per term are skipped.
-    pub fn fit_auto(coords: &[Vec3], values: &[f64]) -> Result<(Self, OrderChoice), SurfaceError> {
+    pub(crate) fn fit_auto(
+        coords: &[Vec3],
+        values: &[f64],
+    ) -> Result<(Self, OrderChoice), SurfaceError> {
         let design = Design::new(coords)?;
         let nvars = design.axes.len();
         let mut fits: Vec<ResponseSurface> = Vec::new();
@@ -644,7 +647,7 @@ impl ResponseSurface {
     /// Standard deviation of the predicted error at `p` from the coefficients'
     /// least-squares uncertainty (the residual variance over `n − terms` degrees of
     /// freedom).
-    pub fn prediction_sd(&self, p: &Vec3) -> f64 {
+    pub(crate) fn prediction_sd(&self, p: &Vec3) -> f64 {
         let u = self.scaled(p);
         let m = eval_monomials(&u, &self.scaled_powers);
         let t = m.len();
@@ -659,7 +662,7 @@ impl ResponseSurface {
 
     /// The predicted error at machine position `p`. Dropped axes are ignored: the surface
     /// is constant along them.
-    pub fn eval(&self, p: &Vec3) -> f64 {
+    pub(crate) fn eval(&self, p: &Vec3) -> f64 {
         let u = self.scaled(p);
         eval_monomials(&u, &self.scaled_powers)
             .iter()
@@ -669,12 +672,13 @@ impl ResponseSurface {
     }
 
     /// Indices (0 = x, 1 = y, 2 = z) of the axes the surface depends on.
-    pub fn varying_axes(&self) -> &[usize] {
+    pub(crate) fn varying_axes(&self) -> &[usize] {
         &self.axes
     }
 
+    #[cfg(test)]
     /// The coefficient of the physical monomial with these powers (0 when absent).
-    pub fn physical_coefficient(&self, powers: [u8; 3]) -> f64 {
+    pub(crate) fn physical_coefficient(&self, powers: [u8; 3]) -> f64 {
         self.physical
             .iter()
             .find(|t| t.powers == powers)

@@ -29,9 +29,10 @@ use super::{Outside, ReferenceHole, Role, Vec3, AXIS_NAMES};
 use crate::units::Units;
 use gravity_fit::{Evaluated, GravityFit};
 
+pub(crate) use report::render_components;
 pub use report::{
-    render_components, CheckResidual, CornerReport, GravityReport, HoleResidual, PlaneReport,
-    ResidualReport, SolverReport, Stats, WorkpieceReport,
+    CheckResidual, CornerReport, GravityReport, HoleResidual, PlaneReport, ResidualReport,
+    SolverReport, Stats, WorkpieceReport,
 };
 
 /// Why the workpiece model cannot be fitted or applied.
@@ -92,7 +93,7 @@ pub struct CornerLattice {
 
 impl CornerLattice {
     /// The surface through the holes of role `corner`.
-    pub fn of(holes: &[ReferenceHole]) -> Result<CornerLattice, CornerLatticeError> {
+    pub(crate) fn of(holes: &[ReferenceHole]) -> Result<CornerLattice, CornerLatticeError> {
         let corners: Vec<usize> = (0..holes.len())
             .filter(|&i| holes[i].role == Role::Corner)
             .collect();
@@ -118,11 +119,6 @@ impl CornerLattice {
             .filter(|&i| holes[i].role == Role::Corner)
             .collect();
         corners == self.corners && corner_input(holes, &corners) == self.input
-    }
-
-    /// The surface.
-    pub fn surface(&self) -> &BilinearSurface {
-        &self.surface
     }
 }
 
@@ -227,7 +223,6 @@ impl PointCorrection {
 /// The fitted workpiece model.
 #[derive(Clone, Debug)]
 pub struct WorkpieceFit {
-    units: Units,
     surface: BilinearSurface,
     bilinear: Option<Outside>,
     gravity: Option<GravityFit>,
@@ -248,7 +243,7 @@ impl WorkpieceFit {
 
     /// [`WorkpieceFit::fit`] on the corner lattice already built from `holes` (built
     /// again when `holes` changed since).
-    pub fn fit_on(
+    pub(crate) fn fit_on(
         lattice: &CornerLattice,
         holes: &[ReferenceHole],
         opts: &WorkpieceOptions,
@@ -325,7 +320,6 @@ impl WorkpieceFit {
             residual: None,
         };
         let mut fit = WorkpieceFit {
-            units: opts.units,
             surface,
             bilinear: opts.bilinear,
             gravity,
@@ -407,19 +401,8 @@ impl WorkpieceFit {
     }
 
     /// Whether the residual field corrects at least one component.
-    pub fn field_applied(&self) -> bool {
+    pub(crate) fn field_applied(&self) -> bool {
         self.field.as_ref().is_some_and(VectorField::any)
-    }
-
-    /// Residual lengths at the check holes of the whole correction as applied: after
-    /// the residual field (equal to the chosen solver's check figures when the field is
-    /// off). The honest measure of the workpiece correction.
-    pub fn check_stats(&self) -> Stats {
-        self.report
-            .residual
-            .as_ref()
-            .map(|r| r.check_after.clone())
-            .unwrap_or_default()
     }
 
     /// The report of the fit.
@@ -427,14 +410,10 @@ impl WorkpieceFit {
         &self.report
     }
 
-    /// Units of every length.
-    pub fn units(&self) -> Units {
-        self.units
-    }
-
+    #[cfg(test)]
     /// The coefficient a solver found (`None` when it did not run, e.g. `theory`
     /// without a coefficient, or gravity off).
-    pub fn coefficient(&self, solver: SolverKind) -> Option<f64> {
+    pub(crate) fn coefficient(&self, solver: SolverKind) -> Option<f64> {
         self.gravity
             .as_ref()?
             .coefficients

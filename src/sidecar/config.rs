@@ -16,11 +16,11 @@ use crate::model::{Outside, Role, Vec3};
 use crate::units::Units;
 
 /// Default seed of the genetic solver.
-pub const DEFAULT_SEED: u64 = 1;
+pub(crate) const DEFAULT_SEED: u64 = 1;
 /// Default population of the genetic solver.
-pub const DEFAULT_POPULATION: usize = 64;
+pub(crate) const DEFAULT_POPULATION: usize = 64;
 /// Default generations of the genetic solver.
-pub const DEFAULT_GENERATIONS: usize = 120;
+pub(crate) const DEFAULT_GENERATIONS: usize = 120;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

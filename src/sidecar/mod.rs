@@ -23,7 +23,7 @@ use serde::Serialize;
 pub use error::SidecarError;
 
 use crate::model::axis::AxisOptions;
-pub use crate::model::gravity::GravityOptions;
+pub(crate) use crate::model::gravity::GravityOptions;
 use crate::model::residual::ResidualSettings;
 use crate::model::workpiece::{CornerLattice, FitError, WorkpieceFit, WorkpieceOptions};
 use crate::model::{Outside, ReferenceHole, TrackerPoint, Vec3};
@@ -97,7 +97,7 @@ pub fn measurements_sha256(inputs: &[InputFile]) -> String {
 
 impl Sidecar {
     /// The workpiece models' options: `[bilinear]`, `[gravity]`, `[residual]`.
-    pub fn workpiece_options(&self) -> WorkpieceOptions {
+    pub(crate) fn workpiece_options(&self) -> WorkpieceOptions {
         WorkpieceOptions {
             units: self.units,
             bilinear: self.bilinear.as_ref().map(|b| b.outside),
@@ -140,7 +140,7 @@ pub struct BilinearConfig {
     pub outside: Outside,
 }
 
-pub use crate::model::axis::AxisOrder;
+pub(crate) use crate::model::axis::AxisOrder;
 
 /// `[axis]`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -210,7 +210,7 @@ impl Limits {
     }
 
     /// The limit in words, naming where it comes from.
-    pub fn describe(&self, units: Units) -> String {
+    pub(crate) fn describe(&self, units: Units) -> String {
         match self.max_correction {
             Some(_) if self.max_correction_is_default => format!(
                 "the default max_correction of {DEFAULT_MAX_CORRECTION_MM} mm{} (the sidecar sets no [limits] max_correction)",

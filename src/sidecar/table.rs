@@ -320,7 +320,7 @@ impl fmt::Display for TableProblem {
 impl TableProblem {
     /// Where in the file the problem is: 1-based line and character column (the header
     /// line's first column for a header problem), when one place is at fault.
-    pub fn at(&self) -> Option<(usize, usize)> {
+    pub(crate) fn at(&self) -> Option<(usize, usize)> {
         match self {
             TableProblem::MissingColumn { line, .. } => Some((*line, 1)),
             TableProblem::MissingValue { line, col, .. }
@@ -363,7 +363,7 @@ pub struct Row {
 
 impl Row {
     /// The 1-based character column of field `i` (past the end for a missing field).
-    pub fn col(&self, i: usize) -> usize {
+    pub(crate) fn col(&self, i: usize) -> usize {
         self.cols.get(i).copied().unwrap_or(self.width + 1)
     }
 }
@@ -449,7 +449,7 @@ impl Table {
 
     /// Index of a column by canonical name, checking its unit suffix against `units`.
     /// `Ok(None)` when the column is absent.
-    pub fn find(&self, name: &str, units: Units) -> Result<Option<usize>, TableProblem> {
+    pub(crate) fn find(&self, name: &str, units: Units) -> Result<Option<usize>, TableProblem> {
         let mut found = None;
         for (i, c) in self.canonical.iter().enumerate() {
             if c == name {
@@ -476,7 +476,7 @@ impl Table {
     }
 
     /// Index of a required column.
-    pub fn require(&self, name: &str, units: Units) -> Result<usize, TableProblem> {
+    pub(crate) fn require(&self, name: &str, units: Units) -> Result<usize, TableProblem> {
         self.find(name, units)?
             .ok_or_else(|| TableProblem::MissingColumn {
                 column: name.to_string(),
@@ -488,7 +488,7 @@ impl Table {
 
     /// The columns of a position and its measurement, `x, y, z, mx, my, mz`, in that
     /// order (the first missing one is the error).
-    pub fn positions(&self, units: Units) -> Result<[usize; 6], TableProblem> {
+    pub(crate) fn positions(&self, units: Units) -> Result<[usize; 6], TableProblem> {
         let mut cols = [0; 6];
         for (c, name) in cols.iter_mut().zip(["x", "y", "z", "mx", "my", "mz"]) {
             *c = self.require(name, units)?;
@@ -497,7 +497,7 @@ impl Table {
     }
 
     /// The text of a field, or a missing-value error.
-    pub fn text<'a>(&self, row: &'a Row, col: usize) -> Result<&'a str, TableProblem> {
+    pub(crate) fn text<'a>(&self, row: &'a Row, col: usize) -> Result<&'a str, TableProblem> {
         match row.fields.get(col) {
             Some(s) if !s.is_empty() => Ok(s),
             _ => Err(TableProblem::MissingValue {
@@ -509,13 +509,13 @@ impl Table {
     }
 
     /// The text of an optional field (`None` when empty or absent).
-    pub fn opt_text<'a>(&self, row: &'a Row, col: Option<usize>) -> Option<&'a str> {
+    pub(crate) fn opt_text<'a>(&self, row: &'a Row, col: Option<usize>) -> Option<&'a str> {
         let s = row.fields.get(col?)?;
         (!s.is_empty()).then_some(s.as_str())
     }
 
     /// A finite number.
-    pub fn number(&self, row: &Row, col: usize) -> Result<f64, TableProblem> {
+    pub(crate) fn number(&self, row: &Row, col: usize) -> Result<f64, TableProblem> {
         let text = self.text(row, col)?;
         let parsed = text.parse::<f64>().ok().or_else(|| {
             if self.separator.allows_decimal_comma() && text.contains(',') && !text.contains('.') {

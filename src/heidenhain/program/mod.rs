@@ -36,14 +36,14 @@ pub struct Run {
 
 impl Run {
     /// Whether any diagnostic is an error.
-    pub fn has_errors(&self) -> bool {
+    pub(crate) fn has_errors(&self) -> bool {
         self.diagnostics
             .iter()
             .any(|d| d.severity == crate::syntax::Severity::Error)
     }
 
     /// The holes the program itself places (not those of point tables).
-    pub fn own_holes(&self) -> Vec<DrillPoint> {
+    pub(crate) fn own_holes(&self) -> Vec<DrillPoint> {
         self.holes
             .iter()
             .zip(&self.from_table)
@@ -418,7 +418,7 @@ impl<'a> Interp<'a> {
 }
 
 /// Interprets (and, with `target`, rewrites) a Klartext program. Never panics on input.
-pub fn run(
+pub(crate) fn run(
     src: &[u8],
     tables: &Tables,
     target: Option<&mut dyn FnMut(&DrillPoint) -> Target>,
@@ -426,7 +426,7 @@ pub fn run(
     run_stated(src, tables, None, target)
 }
 
-/// [`run`] with the units stated on the command line (`--units`): a program without a
+/// Runs the program with the units stated on the command line (`--units`): a program without a
 /// `BEGIN PGM` line is read in them, one whose `BEGIN PGM` line says otherwise is refused.
 pub fn run_stated(
     src: &[u8],
@@ -489,7 +489,7 @@ pub fn run_stated(
 }
 
 /// The `END PGM` block: its start and its block number's bytes.
-pub fn end_block(src: &[u8]) -> Option<(usize, Option<Range<usize>>)> {
+pub(crate) fn end_block(src: &[u8]) -> Option<(usize, Option<Range<usize>>)> {
     let (toks, _) = lex::lex(src);
     lex::blocks(&toks, src.len()).into_iter().find_map(|b| {
         let number = numbers::block_number(&toks, src, &b);
@@ -504,7 +504,7 @@ pub fn end_block(src: &[u8]) -> Option<(usize, Option<Range<usize>>)> {
 /// Where the stamp goes: before the `END PGM` block (as a numbered comment block when the
 /// program numbers its blocks, so no other block number changes), else after the
 /// `BEGIN PGM` line, else at the top.
-pub fn stamp_offset(src: &[u8]) -> usize {
+pub(crate) fn stamp_offset(src: &[u8]) -> usize {
     if let Some((at, _)) = end_block(src) {
         return at;
     }

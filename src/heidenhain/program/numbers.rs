@@ -19,7 +19,7 @@ pub(super) struct Copy {
 }
 
 /// The range of a block's number: its first token, when that is all digits.
-pub fn block_number(toks: &[Tok], src: &[u8], b: &Block) -> Option<Range<usize>> {
+pub(crate) fn block_number(toks: &[Tok], src: &[u8], b: &Block) -> Option<Range<usize>> {
     let t = toks[b.toks.clone()]
         .iter()
         .find(|t| !matches!(t.kind, Kind::Space))?;

@@ -109,7 +109,7 @@ impl Cholesky {
 
 /// One fitted component field.
 #[derive(Clone, Debug, PartialEq)]
-pub struct GpField {
+pub(crate) struct GpField {
     kernel: Kernel,
     length: Vec<f64>,
     signal_var: f64,
@@ -160,9 +160,10 @@ fn scaled_distance(p: &[f64], q: &[f64], length: &[f64]) -> f64 {
 }
 
 impl GpField {
+    #[cfg(test)]
     /// Fits a field with fixed hyper-parameters: kernel, length scales, signal variance
     /// `σ²` (> 0) and nugget `τ²` (≥ 0). `None` when `R + λI` cannot be factorised.
-    pub fn with_parameters(
+    pub(crate) fn with_parameters(
         points: &[Vec<f64>],
         values: &[f64],
         kernel: Kernel,
@@ -261,7 +262,7 @@ impl GpField {
     }
 
     /// Predictive mean and standard deviation of the field (no nugget) at `p`.
-    pub fn predict(&self, p: &[f64]) -> (f64, f64) {
+    pub(crate) fn predict(&self, p: &[f64]) -> (f64, f64) {
         let k: Vec<f64> = self
             .points
             .iter()
@@ -274,7 +275,7 @@ impl GpField {
     }
 
     /// The predictive mean alone (`O(n)`, for the command iteration).
-    pub fn predict_mean(&self, p: &[f64]) -> f64 {
+    pub(crate) fn predict_mean(&self, p: &[f64]) -> f64 {
         self.points
             .iter()
             .zip(&self.weights)
@@ -282,38 +283,39 @@ impl GpField {
             .sum()
     }
 
+    #[cfg(test)]
     /// Exact leave-one-out residuals: the value at `i` minus the field fitted without `i`.
-    pub fn loo_residuals(&self) -> &[f64] {
+    pub(crate) fn loo_residuals(&self) -> &[f64] {
         &self.loo
     }
 
     /// RMS of the leave-one-out residuals.
-    pub fn loo_rmse(&self) -> f64 {
+    pub(crate) fn loo_rmse(&self) -> f64 {
         rms(&self.loo)
     }
 
     /// The kernel.
-    pub fn kernel(&self) -> Kernel {
+    pub(crate) fn kernel(&self) -> Kernel {
         self.kernel
     }
 
     /// Length scales, one per input axis.
-    pub fn length_scale(&self) -> &[f64] {
+    pub(crate) fn length_scale(&self) -> &[f64] {
         &self.length
     }
 
     /// Signal standard deviation σ.
-    pub fn signal_sd(&self) -> f64 {
+    pub(crate) fn signal_sd(&self) -> f64 {
         self.signal_var.sqrt()
     }
 
     /// Nugget standard deviation τ.
-    pub fn noise_sd(&self) -> f64 {
+    pub(crate) fn noise_sd(&self) -> f64 {
         (self.ratio * self.signal_var).sqrt()
     }
 
     /// Log marginal likelihood of the data under the fitted hyper-parameters.
-    pub fn log_likelihood(&self) -> f64 {
+    pub(crate) fn log_likelihood(&self) -> f64 {
         self.log_likelihood
     }
 }

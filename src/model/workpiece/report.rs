@@ -26,7 +26,7 @@ pub struct Stats {
 
 impl Stats {
     /// Over some lengths.
-    pub fn of(values: impl IntoIterator<Item = f64>) -> Stats {
+    pub(crate) fn of(values: impl IntoIterator<Item = f64>) -> Stats {
         let v: Vec<f64> = values.into_iter().collect();
         if v.is_empty() {
             return Stats::default();
@@ -202,7 +202,7 @@ pub struct ResidualReport {
 
 impl WorkpieceReport {
     /// The report as text for people, every number with its unit.
-    pub fn render_text(&self) -> String {
+    pub(crate) fn render_text(&self) -> String {
         let r = self;
         let u = r.units.name();
         let mut s = String::new();
@@ -380,7 +380,7 @@ fn render_residual(f: &ResidualReport, u: &str) -> String {
 }
 
 /// One line per component field (shared with the axis report).
-pub fn render_components(components: &[ComponentFieldReport], u: &str) -> String {
+pub(crate) fn render_components(components: &[ComponentFieldReport], u: &str) -> String {
     let mut s = String::new();
     for c in components {
         let params = match (c.kernel, c.signal_sd, c.noise_sd) {

@@ -350,7 +350,7 @@ fn method_none_fits_no_field() {
 }
 
 #[test]
-fn check_stats_are_the_check_holes_after_the_field() {
+fn the_field_lowers_the_check_residuals_of_the_chosen_solver() {
     let fit = fit_input(&sidecar(
         dense_holes(&bow, &small_noise),
         SolverKind::Exact,
@@ -358,12 +358,11 @@ fn check_stats_are_the_check_holes_after_the_field() {
     ))
     .unwrap();
     let r = fit.report().residual.as_ref().unwrap();
-    assert_eq!(fit.check_stats(), r.check_after);
     let chosen = &fit.report().gravity.as_ref().unwrap().solvers;
     let exact = chosen
         .iter()
         .find(|s| s.solver == SolverKind::Exact)
         .unwrap();
     assert!((r.check_before.mean - exact.check.mean).abs() < 1e-12);
-    assert!(fit.check_stats().mean < exact.check.mean);
+    assert!(r.check_after.mean < exact.check.mean);
 }

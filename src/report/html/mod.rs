@@ -23,13 +23,11 @@ mod part;
 mod sections;
 mod svg;
 
-pub use part::ARROW_SHARE_OF_SPACING;
-
 use super::Report;
 use std::fmt::Write as _;
 
 /// Escapes text for HTML element content and attribute values.
-pub fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {

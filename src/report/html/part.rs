@@ -11,7 +11,7 @@ use crate::units::Units;
 use std::fmt::Write as _;
 
 /// Longest arrow on the part plot, as a share of the smallest hole spacing.
-pub const ARROW_SHARE_OF_SPACING: f64 = 0.8;
+const ARROW_SHARE_OF_SPACING: f64 = 0.8;
 
 /// Font size of the reference-hole labels on the part plot, px.
 const LABEL_FONT: f64 = 10.0;
