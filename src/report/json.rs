@@ -29,7 +29,7 @@ fn vector3(v: [f64; 3]) -> Value {
 
 /// Renders the JSON report. Fails only if a fit report cannot be turned into JSON (a
 /// bug, never the input): the error says so rather than writing `null` or nothing.
-pub fn render(r: &Report<'_>) -> Result<String, serde_json::Error> {
+pub(crate) fn render(r: &Report<'_>) -> Result<String, serde_json::Error> {
     let s = r.summary();
     let holes: Vec<Value> = r
         .corrected

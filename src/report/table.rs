@@ -48,7 +48,7 @@ const CSV_HEADER: [&str; 28] = [
 /// program's units came from. Written by `csv::Writer` with its defaults: comma
 /// separated, LF line ends, a field quoted only when it holds a comma, a quote, a CR or
 /// an LF (quotes doubled).
-pub fn csv(r: &Report<'_>) -> Result<String, csv::Error> {
+pub(crate) fn csv(r: &Report<'_>) -> Result<String, csv::Error> {
     let units_source = r.summary().units_source;
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(CSV_HEADER)?;
@@ -82,7 +82,7 @@ pub fn csv(r: &Report<'_>) -> Result<String, csv::Error> {
 }
 
 /// Summary, per-hole table, then the fit details.
-pub fn markdown(r: &Report<'_>) -> String {
+pub(crate) fn markdown(r: &Report<'_>) -> String {
     let s = r.summary();
     let u = s.units;
     let mut out = format!("# holecomp report: {}\n\n", r.program);

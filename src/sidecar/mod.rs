@@ -200,7 +200,7 @@ pub const DEFAULT_MAX_CORRECTION_MM: f64 = 10.0;
 
 impl Limits {
     /// The limits of a sidecar without `[limits]`, in `units` (10 mm, or 10 mm in inch).
-    pub fn default_in(units: Units) -> Limits {
+    pub(crate) fn default_in(units: Units) -> Limits {
         Limits {
             max_correction: Some(DEFAULT_MAX_CORRECTION_MM * Units::Mm.factor_to(units)),
             max_correction_is_default: true,

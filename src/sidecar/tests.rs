@@ -569,3 +569,11 @@ fn a_workpiece_residual_without_a_workpiece_model_is_refused_at_its_table() {
     );
     assert!(dir.load(&p).is_ok());
 }
+
+#[test]
+fn the_default_limit_is_ten_mm_in_the_sidecar_units() {
+    assert_eq!(Limits::default_in(Units::Mm).max_correction, Some(10.0));
+    let inch = Limits::default_in(Units::Inch).max_correction.unwrap();
+    assert!((inch - 10.0 / 25.4).abs() < 1e-12, "{inch}");
+    assert!(Limits::default_in(Units::Inch).max_correction_is_default);
+}

@@ -667,3 +667,16 @@ pub fn run_refused(cmd: &mut std::process::Command) -> String {
     assert_eq!(out.status.code(), Some(1), "{err}");
     err
 }
+
+/// A report rendered as the `correct` command renders it for an output named `*.{ext}`
+/// (`json`, `csv`, `md`, `html`): through the one public entry, `Report::render_for`.
+#[track_caller]
+pub fn render(r: &holecomp::report::Report<'_>, ext: &str) -> String {
+    let bytes = r
+        .render_for(
+            Path::new(&format!("report.{ext}")),
+            holecomp::report::diff::Color::Never,
+        )
+        .unwrap_or_else(|e| panic!("{ext}: {e}"));
+    String::from_utf8(bytes).unwrap()
+}

@@ -5,7 +5,7 @@ use crate::common::{
     bin, files, read_json, rewrite_number_rows, root, run_ok, run_refused, sample_copy,
     snapshot_settings,
 };
-use approx::{abs_diff_eq, assert_abs_diff_eq};
+use approx::abs_diff_eq;
 use holecomp::correct::{correct, Models};
 use holecomp::dialect::Dialect;
 use holecomp::report::{diff::Color, Report};
@@ -468,15 +468,12 @@ fn errors_in_the_position_columns_are_refused_by_the_default_limit() {
     );
 }
 
-/// The default limit is 10 mm, in inch for an inch sidecar, and it is named when it
-/// refuses.
+/// The default limit is 10 mm (in inch for an inch sidecar: the unit test
+/// `sidecar::tests::the_default_limit_is_ten_mm_in_the_sidecar_units`), and it is named
+/// when it refuses.
 #[test]
 fn the_default_limit_is_ten_mm_and_is_named() {
-    use holecomp::sidecar::{Limits, DEFAULT_MAX_CORRECTION_MM};
-    use holecomp::units::Units;
-    assert_eq!(DEFAULT_MAX_CORRECTION_MM, 10.0);
-    let inch = Limits::default_in(Units::Inch).max_correction.unwrap();
-    assert_abs_diff_eq!(inch, 10.0 / 25.4, epsilon = 1e-12);
+    assert_eq!(holecomp::sidecar::DEFAULT_MAX_CORRECTION_MM, 10.0);
     // A correction of 10.2 mm: the launch container moved as a whole by 10 mm more.
     let dir = sample_copy("launch-container");
     let toml = dir.path().join("launch-container.holecomp.toml");

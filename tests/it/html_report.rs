@@ -21,7 +21,7 @@ trait Html {
 
 impl Html for Job {
     fn html(&self) -> String {
-        holecomp::report::html::render(&self.report("out.nc"))
+        crate::common::render(&self.report("out.nc"), "html")
     }
 }
 

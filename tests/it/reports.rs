@@ -3,7 +3,7 @@
 //! self-containment, `--print-diff` and `--color`, and the HTML in headless Chromium.
 
 use crate::common::{
-    bin, read_json, root, run_ok, sample_copy, snapshot_settings, SampleJob as Job,
+    bin, read_json, render, root, run_ok, sample_copy, snapshot_settings, SampleJob as Job,
 };
 use approx::abs_diff_eq;
 use holecomp::correct::{correct, Models};
@@ -300,7 +300,7 @@ fn json_reports_of_every_sample_validate_against_the_schema() {
             models: &models,
             corrected: &c,
         };
-        let v: Value = serde_json::from_str(&holecomp::report::json::render(&r).unwrap()).unwrap();
+        let v: Value = serde_json::from_str(&render(&r, "json")).unwrap();
         let e = errors_of(&v);
         assert!(e.is_empty(), "{rel}:\n{}", e.join("\n"));
         checked += 1;
@@ -354,7 +354,7 @@ fn html_escapes_every_text_and_needs_no_network() {
     job.corrected.holes[5].flags.push("outside <b>".into());
     let mut r = job.report(&job.default_output());
     r.program = "samples/<img src=x onerror=alert(1)>&.nc".into();
-    let html = holecomp::report::html::render(&r);
+    let html = render(&r, "html");
     assert!(!html.contains("<img"), "unescaped program path");
     assert!(html.contains("samples/&lt;img src=x onerror=alert(1)&gt;&amp;.nc"));
     assert!(!html.contains("<script>alert"), "unescaped warning");
@@ -700,9 +700,9 @@ fn reports_show_the_corrected_position_as_written() {
     let d = &job.dialect;
     let (back, _) = holecomp::interp::holes(&job.corrected.output, d);
     let r = job.report("-");
-    let json: Value = serde_json::from_str(&holecomp::report::json::render(&r).unwrap()).unwrap();
-    let csv = holecomp::report::table::csv(&r).unwrap();
-    let md = holecomp::report::table::markdown(&r);
+    let json: Value = serde_json::from_str(&render(&r, "json")).unwrap();
+    let csv = render(&r, "csv");
+    let md = render(&r, "md");
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     assert_eq!(rows.len(), back.len());
     for (k, a) in back.iter().enumerate() {
