@@ -227,73 +227,73 @@ pub struct Dialect {
     /// Short name (`fanuc`).
     pub name: String,
     /// One line for people.
-    pub description: String,
+    pub(crate) description: String,
     /// File extensions (lower case, no dot) that select it by default.
     pub extensions: Vec<String>,
     /// Comment syntax for inserted comments.
-    pub comment: CommentStyle,
+    pub(crate) comment: CommentStyle,
     /// Address letters (upper case); `letters[b]` is true for a known address.
-    pub letters: [bool; 256],
+    pub(crate) letters: [bool; 256],
     /// Lexer choices.
     pub lex: LexOptions,
     /// Meaning of a coordinate without a decimal point.
-    pub integer_coordinates: IntegerCoordinates,
+    pub(crate) integer_coordinates: IntegerCoordinates,
     /// What one least increment is in mm and in inch (`IntegerCoordinates::LeastIncrement`).
-    pub least_increment: (f64, f64),
+    pub(crate) least_increment: (f64, f64),
     /// Units at program start.
     pub initial_units: Units,
     /// Decimals of the controller's resolution in mm and inch.
-    pub resolution: (usize, usize),
+    pub(crate) resolution: (usize, usize),
     /// M codes that end the program.
-    pub end_codes: Vec<Code>,
+    pub(crate) end_codes: Vec<Code>,
     /// G codes selecting inch.
-    pub inch: Vec<Code>,
+    pub(crate) inch: Vec<Code>,
     /// G codes selecting mm.
-    pub mm: Vec<Code>,
+    pub(crate) mm: Vec<Code>,
     /// G codes selecting absolute distance mode.
-    pub absolute: Vec<Code>,
+    pub(crate) absolute: Vec<Code>,
     /// G codes selecting incremental distance mode.
-    pub incremental: Vec<Code>,
+    pub(crate) incremental: Vec<Code>,
     /// Canned-cycle G codes.
-    pub cycles: Vec<Code>,
+    pub(crate) cycles: Vec<Code>,
     /// G codes cancelling a canned cycle.
-    pub cycle_cancel: Vec<Code>,
+    pub(crate) cycle_cancel: Vec<Code>,
     /// Letter of the repeat count (`K`, `L`), if any.
     pub repeat_word: Option<u8>,
     /// Origin of an incremental R.
-    pub incremental_r: IncrementalR,
+    pub(crate) incremental_r: IncrementalR,
     /// Whether Z and R survive a change of cycle code.
-    pub keep_data_across_codes: bool,
+    pub(crate) keep_data_across_codes: bool,
     /// G code: return to the initial level.
-    pub return_initial: Option<Code>,
+    pub(crate) return_initial: Option<Code>,
     /// G code: return to the R plane.
-    pub return_r: Option<Code>,
+    pub(crate) return_r: Option<Code>,
     /// Drilling-cycle calls by name.
     pub calls: Vec<CycleCall>,
     /// G0, G1, G2, G3 codes as this dialect writes them.
-    pub motion: Vec<Code>,
+    pub(crate) motion: Vec<Code>,
     /// G17, G18, G19.
-    pub plane: Vec<Code>,
+    pub(crate) plane: Vec<Code>,
     /// G codes that do not affect hole positions.
-    pub ignored: Vec<Code>,
+    pub(crate) ignored: Vec<Code>,
     /// Refused G codes and why.
-    pub refuse_g: BTreeMap<Code, String>,
+    pub(crate) refuse_g: BTreeMap<Code, String>,
     /// Refused M codes and why.
-    pub refuse_m: BTreeMap<Code, String>,
+    pub(crate) refuse_m: BTreeMap<Code, String>,
     /// Refused identifiers (upper case) and why.
-    pub refuse_idents: BTreeMap<String, String>,
+    pub(crate) refuse_idents: BTreeMap<String, String>,
     /// `cycle_words`: letters allowed on a block that runs a canned cycle.
-    pub cycle_words: [bool; 256],
+    pub(crate) cycle_words: [bool; 256],
     /// Stored cycle Z/R after a G90/G91 switch.
-    pub mode_switch: ModeSwitch,
+    pub(crate) mode_switch: ModeSwitch,
     /// Harmless `G10 L..` numbers.
-    pub g10_harmless_l: Vec<u32>,
+    pub(crate) g10_harmless_l: Vec<u32>,
     /// Rotary/parallel axis letters declared harmless.
-    pub harmless_axes: [bool; 256],
+    pub(crate) harmless_axes: [bool; 256],
     /// Refuse a program that drills more holes than this (`--max-holes`).
     pub max_holes: usize,
     /// `G33.1` is a rigid tap along Z.
-    pub rigid_tap: bool,
+    pub(crate) rigid_tap: bool,
     /// Units the user stated for a program without a units word (`--units`); the
     /// program's own G20/G21 still rules from where it stands.
     pub units_stated: bool,

@@ -59,7 +59,7 @@ pub struct Sidecar {
     /// The corner lattice of the reference holes, built when validating them (when
     /// `[bilinear]` or `[gravity]` is on); the workpiece fit uses it.
     #[serde(skip)]
-    pub lattice: Option<CornerLattice>,
+    pub(crate) lattice: Option<CornerLattice>,
 }
 
 /// One file of the measurements.
