@@ -107,6 +107,27 @@ pub struct Iso230Figures {
     pub accuracy: Option<f64>,
 }
 
+impl Iso230Figures {
+    /// The figures as the standard's table lists them, by symbol: B, then R, E (upward,
+    /// downward, both), M, then A. A figure of the downward runs is `None` for an
+    /// unidirectional axis.
+    pub(crate) fn table(&self) -> [(&'static str, Option<f64>); 11] {
+        [
+            ("B", self.reversal),
+            ("R↑", Some(self.repeatability_up)),
+            ("R↓", self.repeatability_down),
+            ("R", self.repeatability),
+            ("E↑", Some(self.systematic_up)),
+            ("E↓", self.systematic_down),
+            ("E", self.systematic),
+            ("M", self.mean_range),
+            ("A↑", Some(self.accuracy_up)),
+            ("A↓", self.accuracy_down),
+            ("A", self.accuracy),
+        ]
+    }
+}
+
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }

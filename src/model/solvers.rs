@@ -402,15 +402,13 @@ mod tests {
         ];
         let s = data(0.5, &noise);
         let e = exact(&s).unwrap();
-        let g = genetic(
-            &s,
-            &GeneticSettings {
-                bracket: [0.0, 1.0],
-                seed: 1,
-                population: 64,
-                generations: 120,
-            },
-        );
+        let settings = GeneticSettings {
+            bracket: [0.0, 1.0],
+            seed: 1,
+            population: 64,
+            generations: 120,
+        };
+        let g = genetic(&s, &settings);
         let fe = s.objective(e);
         for a in [
             g,
@@ -423,16 +421,7 @@ mod tests {
         }
         assert!((s.objective(g) - fe) / fe < 1e-6);
         // Deterministic for a seed.
-        let again = genetic(
-            &s,
-            &GeneticSettings {
-                bracket: [0.0, 1.0],
-                seed: 1,
-                population: 64,
-                generations: 120,
-            },
-        );
-        assert_eq!(g, again);
+        assert_eq!(g, genetic(&s, &settings));
     }
 
     #[test]

@@ -221,6 +221,19 @@ impl<'a> Interp<'a> {
         };
         let num = &rest[1..];
         let at = t.start as usize + (b.len() - num.len());
+        // A coordinate that cannot be read is NaN with its error: the block is refused.
+        let coord = |value: f64, frac: usize| {
+            let range = at..t.end as usize;
+            Some((
+                axis,
+                Coord {
+                    value,
+                    range,
+                    frac,
+                    incremental: inc,
+                },
+            ))
+        };
         if num.iter().any(|c| *c == b'Q' || *c == b'q') {
             self.err(
                 t.range(),
@@ -230,41 +243,17 @@ impl<'a> Interp<'a> {
                 ),
                 "write the coordinate as a number (expand the Q parameters in CAM)",
             );
-            return Some((
-                axis,
-                Coord {
-                    value: f64::NAN,
-                    range: at..t.end as usize,
-                    frac: 0,
-                    incremental: inc,
-                },
-            ));
+            return coord(f64::NAN, 0);
         }
         match number(num) {
-            Some(n) => Some((
-                axis,
-                Coord {
-                    value: n.value,
-                    range: at..t.end as usize,
-                    frac: n.frac,
-                    incremental: inc,
-                },
-            )),
+            Some(n) => coord(n.value, n.frac),
             None => {
                 self.err(
                     t.range(),
                     format!("`{}` is not a coordinate", String::from_utf8_lossy(b)),
                     "write it as the control does, e.g. X+25.5 or IX-10",
                 );
-                Some((
-                    axis,
-                    Coord {
-                        value: f64::NAN,
-                        range: at..t.end as usize,
-                        frac: 0,
-                        incremental: inc,
-                    },
-                ))
+                coord(f64::NAN, 0)
             }
         }
     }

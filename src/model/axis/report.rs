@@ -242,36 +242,7 @@ impl AxisReport {
                 }
             );
             let _ = writeln!(s, "  figure      before      after  ({u})");
-            let rows: [(&str, Option<f64>, Option<f64>); 11] = [
-                ("B", iso.before.reversal, iso.after.reversal),
-                (
-                    "R↑",
-                    Some(iso.before.repeatability_up),
-                    Some(iso.after.repeatability_up),
-                ),
-                (
-                    "R↓",
-                    iso.before.repeatability_down,
-                    iso.after.repeatability_down,
-                ),
-                ("R", iso.before.repeatability, iso.after.repeatability),
-                (
-                    "E↑",
-                    Some(iso.before.systematic_up),
-                    Some(iso.after.systematic_up),
-                ),
-                ("E↓", iso.before.systematic_down, iso.after.systematic_down),
-                ("E", iso.before.systematic, iso.after.systematic),
-                ("M", iso.before.mean_range, iso.after.mean_range),
-                (
-                    "A↑",
-                    Some(iso.before.accuracy_up),
-                    Some(iso.after.accuracy_up),
-                ),
-                ("A↓", iso.before.accuracy_down, iso.after.accuracy_down),
-                ("A", iso.before.accuracy, iso.after.accuracy),
-            ];
-            for (name, b, a) in rows {
+            for ((name, b), (_, a)) in iso.before.table().into_iter().zip(iso.after.table()) {
                 let _ = writeln!(s, "  {name:<6} {:>10} {:>10}", opt(b), opt(a));
             }
             if !iso.compensated {
