@@ -4,42 +4,16 @@
 //! accepted output re-parses without errors to the same holes, each at its corrected
 //! position within the controller's resolution.
 #![no_main]
-use holecomp::correct::{correct, Models, Refusal};
-use holecomp::dialect::Dialect;
+mod common;
+
+use holecomp::correct::{correct, Refusal};
 use holecomp::interp::CycleId;
 use libfuzzer_sys::fuzz_target;
-use std::sync::OnceLock;
-
-struct Setup {
-    side: holecomp::sidecar::Sidecar,
-    models: Models,
-    dialects: Vec<Dialect>,
-}
-
-fn setup() -> &'static Setup {
-    static S: OnceLock<Setup> = OnceLock::new();
-    S.get_or_init(|| {
-        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../samples/launch-container/launch-container.holecomp.toml");
-        let text = std::fs::read_to_string(&p)
-            .expect("sample sidecar")
-            .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
-            .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
-            .replace("max_correction = 4.0", "max_correction = 1.0e6"); // no practical limit (the default is 10 mm)
-        let side = holecomp::sidecar::parse(&text, &p).expect("sample sidecar parses");
-        let models = Models::fit(&side).expect("sample fits");
-        Setup {
-            side,
-            models,
-            dialects: Dialect::builtins(),
-        }
-    })
-}
 
 fuzz_target!(|data: &[u8]| {
-    let s = setup();
-    for d in &s.dialects {
-        let c = match correct(data, d, &s.side, &s.models, true) {
+    let (side, models) = common::launch_container();
+    for d in common::dialects() {
+        let c = match correct(data, d, side, models, true) {
             Ok(c) => c,
             // correct() reads its output back itself: a mismatch is a rewriter fault.
             Err(Refusal::Unverified(m)) => panic!("{}: {m}", d.name),

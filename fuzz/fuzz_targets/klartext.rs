@@ -4,36 +4,11 @@
 //! that `correct` itself has read back (a failed read-back, `Unverified`, is a finding);
 //! that output re-parses without errors to as many holes.
 #![no_main]
-use holecomp::correct::{correct_with, FrontEnd, Models, Refusal};
-use holecomp::heidenhain::{self, lex, PointTable, Program};
+mod common;
+
+use holecomp::correct::{correct_with, FrontEnd, Refusal};
+use holecomp::heidenhain::{lex, PointTable, Program};
 use libfuzzer_sys::fuzz_target;
-use std::sync::OnceLock;
-
-struct Setup {
-    side: holecomp::sidecar::Sidecar,
-    models: Models,
-    dialect: holecomp::dialect::Dialect,
-}
-
-fn setup() -> &'static Setup {
-    static S: OnceLock<Setup> = OnceLock::new();
-    S.get_or_init(|| {
-        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../samples/launch-container/launch-container.holecomp.toml");
-        let text = std::fs::read_to_string(&p)
-            .expect("sample sidecar")
-            .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
-            .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
-            .replace("max_correction = 4.0", "");
-        let side = holecomp::sidecar::parse(&text, &p).expect("sample sidecar parses");
-        let models = Models::fit(&side).expect("sample fits");
-        Setup {
-            side,
-            models,
-            dialect: heidenhain::dialect(),
-        }
-    })
-}
 
 fuzz_target!(|data: &[u8]| {
     let (toks, _) = lex::lex(data);
@@ -44,13 +19,13 @@ fuzz_target!(|data: &[u8]| {
         at = t.end as usize;
     }
     assert_eq!(at, data.len());
-    let s = setup();
+    let (side, models) = common::launch_container();
     let fronts: [Box<dyn FrontEnd>; 2] = [
         Box::new(Program::default()),
         Box::new(PointTable::default()),
     ];
     for fe in &fronts {
-        match correct_with(data, &s.dialect, fe.as_ref(), &s.side, &s.models, true) {
+        match correct_with(data, common::klartext(), fe.as_ref(), side, models, true) {
             Ok(c) => {
                 let (holes, diags) = fe.holes(&c.output);
                 assert!(!diags

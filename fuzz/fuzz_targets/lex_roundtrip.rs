@@ -1,18 +1,12 @@
 //! The lexer is lossless and never panics, for every dialect's options.
 #![no_main]
-use holecomp::dialect::Dialect;
+mod common;
+
 use holecomp::syntax::parse;
 use libfuzzer_sys::fuzz_target;
-use std::sync::OnceLock;
-
-/// The shipped dialects, compiled once (compiling them per input costs most of the time).
-fn dialects() -> &'static [Dialect] {
-    static D: OnceLock<Vec<Dialect>> = OnceLock::new();
-    D.get_or_init(Dialect::builtins)
-}
 
 fuzz_target!(|data: &[u8]| {
-    for d in dialects() {
+    for d in common::dialects() {
         let tree = parse(data, &d.lex);
         assert_eq!(tree.print(data), data);
         let mut at = 0;

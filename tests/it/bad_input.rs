@@ -2,18 +2,10 @@
 //! the message (snapshots, with the temporary folder shown as `[DIR]`) and that no
 //! output file exists afterwards. Each case runs in a `TempDir` copy of a sample.
 
-use crate::common::{bin, files, read_json, run_ok, sample_copy, snapshot_settings};
+use crate::common::{bin, edit, files, read_json, run_ok, sample_copy, snapshot_settings};
 use std::fs;
 use std::path::Path;
 use std::process::Output;
-
-/// Replaces `from` by `to` in `dir/file` (once; `from` must be there).
-fn edit(dir: &Path, file: &str, from: &str, to: &str) {
-    let p = dir.join(file);
-    let t = fs::read_to_string(&p).unwrap();
-    assert!(t.contains(from), "{file}: `{from}` not found");
-    fs::write(&p, t.replacen(from, to, 1)).unwrap();
-}
 
 fn stderr(out: &Output, dir: &Path) -> String {
     String::from_utf8_lossy(&out.stderr)
@@ -197,7 +189,7 @@ fn every_sidecar_validation_error_is_refused_with_its_message() {
             "{name}"
         );
         let dir = sample_copy("launch-container");
-        edit(dir.path(), file, from, to);
+        edit(&dir.path().join(file), from, to);
         let err = refused(dir.path(), LC);
         for n in *needles {
             assert!(err.contains(n), "{name}: `{n}` not in\n{err}");
@@ -374,7 +366,7 @@ fn a_program_without_holes_is_a_notice_and_comes_out_unchanged() {
 /// Adds a hole at `xy` to the launch-container program (inside the supports, outside
 /// the corner lattice for X < 50 or Y < 50).
 fn lc_with_hole(dir: &Path, xy: &str) {
-    edit(dir, LC, "G80\r\n", &format!("X{xy}\r\nG80\r\n"));
+    edit(&dir.join(LC), "G80\r\n", &format!("X{xy}\r\nG80\r\n"));
 }
 
 #[test]
@@ -388,8 +380,7 @@ fn holes_outside_the_reference_lattice() {
         let dir = sample_copy("launch-container");
         lc_with_hole(dir.path(), "20. Y150.");
         edit(
-            dir.path(),
-            LC_TOML,
+            &dir.path().join(LC_TOML),
             "outside = \"refuse\"",
             &format!("outside = \"{mode}\""),
         );
@@ -413,7 +404,7 @@ fn flagged_holes(report: &serde_json::Value) -> Vec<&serde_json::Value> {
 
 fn fj_with_hole(dir: &Path) {
     // Program X 0..280 maps to the tracker's X 500..780: X300 is 20 mm outside.
-    edit(dir, "fuselage-joint.ngc", "X130\n", "X130\nX300\n");
+    edit(&dir.join("fuselage-joint.ngc"), "X130\n", "X130\nX300\n");
 }
 
 #[test]
@@ -427,8 +418,7 @@ fn holes_outside_the_tracker_box() {
         let dir = sample_copy("fuselage-joint");
         fj_with_hole(dir.path());
         edit(
-            dir.path(),
-            "fuselage-joint.holecomp.toml",
+            &dir.path().join("fuselage-joint.holecomp.toml"),
             "outside = \"refuse\"",
             &format!("outside = \"{mode}\""),
         );
@@ -453,8 +443,7 @@ fn holes_outside_the_tracker_box() {
 fn corrections_over_the_limit() {
     let dir = sample_copy("launch-container");
     edit(
-        dir.path(),
-        LC_TOML,
+        &dir.path().join(LC_TOML),
         "max_correction = 4.0",
         "max_correction = 0.5",
     );

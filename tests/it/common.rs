@@ -633,18 +633,26 @@ pub fn run_ok(cmd: &mut std::process::Command) -> std::process::Output {
 /// becomes `row(numbers)` (without its line end), every other line (header, comment)
 /// stays; each line ends with LF.
 pub fn rewrite_number_rows(path: &Path, row: impl Fn(&[f64]) -> String) {
+    rewrite_rows(path, |fields| {
+        let v = fields
+            .iter()
+            .map(|v| v.parse::<f64>())
+            .collect::<Result<Vec<_>, _>>()
+            .ok()?;
+        Some(row(&v))
+    });
+}
+
+/// Rewrites the CSV file at `path` line by line: a line whose comma-separated fields
+/// `row` answers with `Some(text)` becomes that text, every other line stays; each line
+/// ends with LF.
+pub fn rewrite_rows(path: &Path, row: impl Fn(&[&str]) -> Option<String>) {
     let text = fs::read_to_string(path).unwrap();
     let out: String = text
         .lines()
         .map(|l| {
-            match l
-                .split(',')
-                .map(|v| v.parse::<f64>())
-                .collect::<Result<Vec<_>, _>>()
-            {
-                Ok(v) => row(&v) + "\n",
-                Err(_) => format!("{l}\n"),
-            }
+            let fields: Vec<&str> = l.split(',').collect();
+            row(&fields).unwrap_or_else(|| l.to_string()) + "\n"
         })
         .collect();
     fs::write(path, out).unwrap();
@@ -679,4 +687,53 @@ pub fn render(r: &holecomp::report::Report<'_>, ext: &str) -> String {
         )
         .unwrap_or_else(|e| panic!("{ext}: {e}"));
     String::from_utf8(bytes).unwrap()
+}
+
+/// Runs the holecomp binary in `dir`: exit status (-1 when killed), standard output,
+/// standard error.
+pub fn run_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = bin().current_dir(dir).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Replaces the first `from` in the file at `path`, which must contain it.
+#[track_caller]
+pub fn edit(path: &Path, from: &str, to: &str) {
+    let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(text.contains(from), "{} has no `{from}`", path.display());
+    fs::write(path, text.replacen(from, to, 1)).unwrap();
+}
+
+/// The launch-container sidecar text, extrapolating outside its corner lattice and its
+/// supports and without a practical limit (1e6; the default is 10 mm), so that any
+/// program that drills gets corrected: the setup of the property tests and the fuzz
+/// regressions, as the fuzz targets have it (`fuzz/fuzz_targets/common.rs`).
+pub fn extrapolating_without_limit(sidecar: &str) -> String {
+    let text = sidecar
+        .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
+        .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
+        .replace("max_correction = 4.0", "max_correction = 1.0e6");
+    assert!(
+        text.contains("outside = \"extrapolate\"\nspan_axis") && text.contains("1.0e6"),
+        "the sample sidecar changed: {text}"
+    );
+    text
+}
+
+/// [`extrapolating_without_limit`] of the launch-container sample, loaded and fitted once.
+pub fn extrapolating_launch_container(
+) -> &'static (holecomp::sidecar::Sidecar, holecomp::correct::Models) {
+    static S: std::sync::OnceLock<(holecomp::sidecar::Sidecar, holecomp::correct::Models)> =
+        std::sync::OnceLock::new();
+    S.get_or_init(|| {
+        let p = root().join("samples/launch-container/launch-container.holecomp.toml");
+        let text = extrapolating_without_limit(&fs::read_to_string(&p).unwrap());
+        let side = holecomp::sidecar::parse(&text, &p).unwrap();
+        let models = holecomp::correct::Models::fit(&side).unwrap();
+        (side, models)
+    })
 }

@@ -2,8 +2,8 @@
 //! stamp, limits, and refusals that must leave nothing on disk.
 
 use crate::common::{
-    bin, files, read_json, rewrite_number_rows, root, run_ok, run_refused, sample_copy,
-    snapshot_settings,
+    bin, edit, files, read_json, rewrite_number_rows, rewrite_rows, root, run_ok, run_refused,
+    sample_copy, snapshot_settings,
 };
 use approx::abs_diff_eq;
 use holecomp::correct::{correct, Models};
@@ -85,11 +85,11 @@ fn zero_measured_error_leaves_every_coordinate_alone() {
     }
     fs::write(&csv, out).unwrap();
     // The exact solver: zero error gives a zero coefficient (theory would not).
-    let toml = dir.path().join("launch-container.holecomp.toml");
-    let t = fs::read_to_string(&toml)
-        .unwrap()
-        .replace("solver = \"genetic\"", "solver = \"exact\"");
-    fs::write(&toml, t).unwrap();
+    edit(
+        &dir.path().join("launch-container.holecomp.toml"),
+        "solver = \"genetic\"",
+        "solver = \"exact\"",
+    );
     let program = dir.path().join("launch-container.nc");
     let st = bin()
         .arg("correct")
@@ -159,10 +159,7 @@ fn stamped_output_is_refused_unless_forced() {
 fn corrections_over_the_limit_are_refused_naming_the_worst_holes() {
     let dir = sample_copy("launch-container");
     let toml = dir.path().join("launch-container.holecomp.toml");
-    let t = fs::read_to_string(&toml)
-        .unwrap()
-        .replace("max_correction = 4.0", "max_correction = 1.0");
-    fs::write(&toml, t).unwrap();
+    edit(&toml, "max_correction = 4.0", "max_correction = 1.0");
     let before = files(dir.path());
     let err = run_refused(
         bin()
@@ -215,10 +212,7 @@ fn sidecar_errors_write_nothing_and_name_the_problem() {
     ];
     for (file, from, to, needles) in cases {
         let dir = sample_copy("launch-container");
-        let p = dir.path().join(file);
-        let t = fs::read_to_string(&p).unwrap();
-        assert!(t.contains(from), "{file}: {from}");
-        fs::write(&p, t.replacen(from, to, 1)).unwrap();
+        edit(&dir.path().join(file), from, to);
         let before = files(dir.path());
         let out = bin()
             .arg("correct")
@@ -240,10 +234,7 @@ fn sidecar_errors_write_nothing_and_name_the_problem() {
 fn refused_program_writes_nothing() {
     let dir = sample_copy("launch-container");
     let p = dir.path().join("launch-container.nc");
-    let t = fs::read_to_string(&p)
-        .unwrap()
-        .replacen("G99 G81", "G68 X0. Y0. R1.\r\nG99 G81", 1);
-    fs::write(&p, t).unwrap();
+    edit(&p, "G99 G81", "G68 X0. Y0. R1.\r\nG99 G81");
     let before = files(dir.path());
     let out = bin().arg("correct").arg(&p).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
@@ -412,35 +403,26 @@ fn the_issue_10_grid_corrects_and_reads_back() {
 /// The launch-container sidecar without `[limits]` and with the errors (measured minus
 /// nominal) written into the measured-position columns, the mistake of a first sidecar.
 fn errors_in_the_position_columns(dir: &std::path::Path) {
-    let toml = dir.join("launch-container.holecomp.toml");
-    let text = fs::read_to_string(&toml).unwrap();
-    fs::write(&toml, text.replace("[limits]\nmax_correction = 4.0\n", "")).unwrap();
-    let csv = dir.join("launch-container.refs.csv");
-    let rows: Vec<String> = fs::read_to_string(&csv)
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            match f.get(2).and_then(|v| v.parse::<f64>().ok()) {
-                Some(_) => {
-                    let n = |i: usize| f[i].parse::<f64>().unwrap();
-                    format!(
-                        "{},{},{},{},{},{:.4},{:.4},{:.4}",
-                        f[0],
-                        f[1],
-                        f[2],
-                        f[3],
-                        f[4],
-                        n(5) - n(2),
-                        n(6) - n(3),
-                        n(7) - n(4)
-                    )
-                }
-                None => l.to_string(),
-            }
-        })
-        .collect();
-    fs::write(&csv, rows.join("\n") + "\n").unwrap();
+    edit(
+        &dir.join("launch-container.holecomp.toml"),
+        "[limits]\nmax_correction = 4.0\n",
+        "",
+    );
+    rewrite_rows(&dir.join("launch-container.refs.csv"), |f| {
+        f.get(2)?.parse::<f64>().ok()?;
+        let n = |i: usize| f[i].parse::<f64>().unwrap();
+        Some(format!(
+            "{},{},{},{},{},{:.4},{:.4},{:.4}",
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+            f[4],
+            n(5) - n(2),
+            n(6) - n(3),
+            n(7) - n(4)
+        ))
+    });
 }
 
 /// Without `[limits]` the 10 mm default applies: errors in the measured-position columns
@@ -476,26 +458,17 @@ fn the_default_limit_is_ten_mm_and_is_named() {
     assert_eq!(holecomp::sidecar::DEFAULT_MAX_CORRECTION_MM, 10.0);
     // A correction of 10.2 mm: the launch container moved as a whole by 10 mm more.
     let dir = sample_copy("launch-container");
-    let toml = dir.path().join("launch-container.holecomp.toml");
-    let text = fs::read_to_string(&toml).unwrap();
-    fs::write(&toml, text.replace("[limits]\nmax_correction = 4.0\n", "")).unwrap();
-    let csv = dir.path().join("launch-container.refs.csv");
-    let rows: Vec<String> = fs::read_to_string(&csv)
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            match f.get(5).and_then(|v| v.parse::<f64>().ok()) {
-                Some(mx) => {
-                    let mut g: Vec<String> = f.iter().map(|s| s.to_string()).collect();
-                    g[5] = format!("{:.4}", mx + 10.0);
-                    g.join(",")
-                }
-                None => l.to_string(),
-            }
-        })
-        .collect();
-    fs::write(&csv, rows.join("\n") + "\n").unwrap();
+    edit(
+        &dir.path().join("launch-container.holecomp.toml"),
+        "[limits]\nmax_correction = 4.0\n",
+        "",
+    );
+    rewrite_rows(&dir.path().join("launch-container.refs.csv"), |f| {
+        let mx = f.get(5)?.parse::<f64>().ok()?;
+        let mut g: Vec<String> = f.iter().map(|s| s.to_string()).collect();
+        g[5] = format!("{:.4}", mx + 10.0);
+        Some(g.join(","))
+    });
     let out = bin()
         .current_dir(dir.path())
         .args(["correct", "launch-container.nc"])
@@ -658,15 +631,14 @@ fn the_grid_study_of_an_inch_tracker_is_labelled_inch() {
             .collect::<Vec<_>>()
             .join(",")
     });
-    let toml = fs::read_to_string(d.join("fuselage-joint.holecomp.toml"))
-        .unwrap()
-        .replace("units = \"mm\"", "units = \"inch\"")
-        .replace(
-            "[500.0, 300.0, -100.0]",
-            "[19.685039, 11.811024, -3.937008]",
-        )
-        .replace("max_correction = 1.0", "max_correction = 0.04");
-    fs::write(d.join("fuselage-joint.holecomp.toml"), toml).unwrap();
+    let toml = d.join("fuselage-joint.holecomp.toml");
+    edit(&toml, "units = \"mm\"", "units = \"inch\"");
+    edit(
+        &toml,
+        "[500.0, 300.0, -100.0]",
+        "[19.685039, 11.811024, -3.937008]",
+    );
+    edit(&toml, "max_correction = 1.0", "max_correction = 0.04");
     let out = bin()
         .current_dir(d)
         .args(["fit", "fuselage-joint.holecomp.toml", "--grid-study"])
@@ -704,13 +676,9 @@ fn tracker_errors_in_the_position_columns_get_the_hint() {
             v[5] - v[2]
         )
     });
-    let toml = fs::read_to_string(d.join("fuselage-joint.holecomp.toml")).unwrap();
-    fs::write(
-        d.join("fuselage-joint.holecomp.toml"),
-        toml.replace("[limits]\nmax_correction = 1.0\n", "")
-            .replace("outside = \"refuse\"", "outside = \"extrapolate\""),
-    )
-    .unwrap();
+    let toml = d.join("fuselage-joint.holecomp.toml");
+    edit(&toml, "[limits]\nmax_correction = 1.0\n", "");
+    edit(&toml, "outside = \"refuse\"", "outside = \"extrapolate\"");
     let out = bin()
         .current_dir(d)
         .args(["correct", "fuselage-joint.ngc"])
@@ -910,12 +878,11 @@ fn residual_field_and_uncertainty_end_to_end() {
 #[test]
 fn axis_residual_field_is_inside_the_axis_compensation() {
     let dir = sample_copy("fuselage-joint");
-    let side = dir.path().join("fuselage-joint.holecomp.toml");
-    let text = std::fs::read_to_string(&side).unwrap().replace(
+    edit(
+        &dir.path().join("fuselage-joint.holecomp.toml"),
         "outside = \"refuse\"\n",
         "outside = \"refuse\"\n\n[axis.residual]\nmethod = \"gp\"\n",
     );
-    std::fs::write(&side, text).unwrap();
     run_ok(bin().current_dir(dir.path()).args([
         "correct",
         "fuselage-joint.ngc",

@@ -76,14 +76,36 @@ fn each<T>(
     );
 }
 
-/// The differences between holecomp's holes and the hand-computed CSV.
-fn compare_with_csv(p: &Program) -> Vec<String> {
+/// `check` on an accepted program, given its bytes, its dialect and its holes; a refused
+/// program is the one problem.
+fn on_accepted(
+    p: &Program,
+    check: impl Fn(&Program, &[u8], &Dialect, Vec<DrillPoint>) -> Vec<String>,
+) -> Vec<String> {
     let d = p.dialect();
     let src = p.src();
-    let got = match holes_ok(p, &src, &d) {
-        Ok(h) => h,
-        Err(e) => return vec![e],
-    };
+    match holes_ok(p, &src, &d) {
+        Ok(holes) => check(p, &src, &d, holes),
+        Err(e) => vec![e],
+    }
+}
+
+/// [`each`] with [`on_accepted`].
+fn each_accepted(
+    what: &str,
+    programs: &[Program],
+    check: impl Fn(&Program, &[u8], &Dialect, Vec<DrillPoint>) -> Vec<String>,
+) {
+    each(
+        what,
+        programs,
+        |p| p.rel.clone(),
+        |p| on_accepted(p, &check),
+    );
+}
+
+/// The differences between holecomp's holes and the hand-computed CSV.
+fn compare_with_csv(p: &Program, _: &[u8], d: &Dialect, got: Vec<DrillPoint>) -> Vec<String> {
     let want = expected(&p.csv);
     let mut problems = Vec::new();
     if got.len() != want.len() {
@@ -95,7 +117,7 @@ fn compare_with_csv(p: &Program) -> Vec<String> {
     }
     for (g, w) in got.iter().zip(&want) {
         let close = |a: f64, b: f64| (a - b).abs() <= CSV_TOLERANCE;
-        let name = g.cycle.name(&d);
+        let name = g.cycle.name(d);
         if g.index != w.index
             || g.line != w.line
             || name != w.cycle
@@ -118,42 +140,26 @@ fn compare_with_csv(p: &Program) -> Vec<String> {
 /// hand-computed CSV (count, index, line, cycle, x y z r within 1e-6).
 #[test]
 fn holes_equal_the_hand_computed_csvs() {
-    each(
-        "hand-computed holes",
-        &all_programs(),
-        |p| p.rel.clone(),
-        compare_with_csv,
-    );
+    each_accepted("hand-computed holes", &all_programs(), compare_with_csv);
 }
 
 #[test]
 fn holes_listing_snapshots() {
-    each(
-        "holes listing",
-        &all_programs(),
-        |p| p.rel.clone(),
-        |p| {
-            let d = p.dialect();
-            let src = p.src();
-            let holes = match holes_ok(p, &src, &d) {
-                Ok(h) => h,
-                Err(e) => return vec![e],
-            };
-            let text = listing::holes(&holes, &d, Format::Csv);
-            // One row per hole below the header.
-            if text.lines().count() != holes.len() + 1 {
-                return vec![format!(
-                    "{} rows for {} holes",
-                    text.lines().count() - 1,
-                    holes.len()
-                )];
-            }
-            snapshot_settings().bind(|| {
-                insta::assert_snapshot!(format!("holes__{}__{}", p.kind, p.name), text);
-            });
-            vec![]
-        },
-    );
+    each_accepted("holes listing", &all_programs(), |p, _, d, holes| {
+        let text = listing::holes(&holes, d, Format::Csv);
+        // One row per hole below the header.
+        if text.lines().count() != holes.len() + 1 {
+            return vec![format!(
+                "{} rows for {} holes",
+                text.lines().count() - 1,
+                holes.len()
+            )];
+        }
+        snapshot_settings().bind(|| {
+            insta::assert_snapshot!(format!("holes__{}__{}", p.kind, p.name), text);
+        });
+        vec![]
+    });
 }
 
 /// What `holecomp check` prints for a program's diagnostics (the summary line aside).
@@ -166,17 +172,11 @@ fn check_text(rel: &str, src: &[u8], d: &Dialect) -> String {
 /// is a snapshot too.
 #[test]
 fn check_snapshots_of_accepted_programs() {
-    each(
+    each_accepted(
         "check on accepted programs",
         &all_programs(),
-        |p| p.rel.clone(),
-        |p| {
-            let d = p.dialect();
-            let src = p.src();
-            if let Err(e) = holes_ok(p, &src, &d) {
-                return vec![e];
-            }
-            let text = check_text(&p.rel, &src, &d);
+        |p, src, d, _| {
+            let text = check_text(&p.rel, src, d);
             snapshot_settings().bind(|| {
                 insta::assert_snapshot!(format!("check__{}__{}", p.kind, p.name), text);
             });
@@ -285,23 +285,22 @@ fn moved_program(p: &Program, src: &[u8], d: &Dialect) -> Result<(Vec<u8>, Vec<P
 
 /// Moves every hole by [`shift`], re-parses, and checks each hole is at its target, that
 /// every replacing patch replaced a number, and that the identity rewrite changes nothing.
-fn rewrite_round_trip(p: &Program) -> Vec<String> {
-    let d = p.dialect();
-    let src = p.src();
-    let before = match holes_ok(p, &src, &d) {
-        Ok(h) => h,
-        Err(e) => return vec![e],
-    };
+fn rewrite_round_trip(
+    p: &Program,
+    src: &[u8],
+    d: &Dialect,
+    before: Vec<DrillPoint>,
+) -> Vec<String> {
     let mut problems = Vec::new();
     // The identity rewrite changes nothing.
-    let id = rewrite(&src, &d, Target::of);
+    let id = rewrite(src, d, Target::of);
     if !id.patches.is_empty() {
         problems.push(format!("identity rewrite made patches: {:?}", id.patches));
     }
-    if apply(&src, &id.patches).ok().as_deref() != Some(&src[..]) {
+    if apply(src, &id.patches).ok().as_deref() != Some(src) {
         problems.push("identity rewrite is not byte-identical".into());
     }
-    let (text, patches) = match moved_program(p, &src, &d) {
+    let (text, patches) = match moved_program(p, src, d) {
         Ok(t) => t,
         Err(e) => {
             problems.push(e);
@@ -325,7 +324,7 @@ fn rewrite_round_trip(p: &Program) -> Vec<String> {
             ));
         }
     }
-    let (after, out) = interp::holes(&text, &d);
+    let (after, out) = interp::holes(&text, d);
     if out.has_errors() {
         problems.push(format!(
             "the rewritten program is refused:\n{}",
@@ -346,7 +345,7 @@ fn rewrite_round_trip(p: &Program) -> Vec<String> {
             problems.push(format!("hole {}: cycle or units changed", b.index));
         }
         for (k, axis) in ["x", "y", "z", "r"].iter().enumerate() {
-            if !within_half_unit(&d, b.units, got[k], want[k]) {
+            if !within_half_unit(d, b.units, got[k], want[k]) {
                 problems.push(format!(
                     "hole {} (line {}): {axis} was {}, target {}, found {}",
                     b.index,
@@ -366,12 +365,7 @@ fn rewrite_round_trip(p: &Program) -> Vec<String> {
 
 #[test]
 fn rewrite_round_trip_on_every_program() {
-    each(
-        "rewrite round trip",
-        &all_programs(),
-        |p| p.rel.clone(),
-        rewrite_round_trip,
-    );
+    each_accepted("rewrite round trip", &all_programs(), rewrite_round_trip);
 }
 
 /// holecomp's holes against rs274's drill points: count, x, y, z and the feed start.
@@ -472,65 +466,54 @@ fn rs274_agrees_before_and_after_a_synthetic_rewrite() {
         "only {} LinuxCNC programs",
         programs.len()
     );
-    each(
-        "rs274 differential",
-        &programs,
-        |p| p.rel.clone(),
-        |p| {
-            let d = p.dialect();
-            let src = p.src();
-            let before = match holes_ok(p, &src, &d) {
-                Ok(h) => h,
-                Err(e) => return vec![e],
-            };
-            let mut problems = Vec::new();
-            match rs274::run(&p.path) {
-                Ok(canon) => problems.extend(
-                    compare_with_rs274(&before, &canon)
+    each_accepted("rs274 differential", &programs, |p, src, d, before| {
+        let mut problems = Vec::new();
+        match rs274::run(&p.path) {
+            Ok(canon) => problems.extend(
+                compare_with_rs274(&before, &canon)
+                    .into_iter()
+                    .map(|s| format!("original: {s}")),
+            ),
+            Err(e) => problems.push(format!("original: {e}")),
+        }
+        let text = match moved_program(p, src, d) {
+            Ok((t, _)) => t,
+            Err(e) => {
+                problems.push(e);
+                return problems;
+            }
+        };
+        let (after, out) = interp::holes(&text, d);
+        if out.has_errors() {
+            problems.push("the rewritten program is refused by holecomp".into());
+        }
+        if after.len() != before.len() {
+            problems.push(format!(
+                "{} holes before the rewrite, {} after",
+                before.len(),
+                after.len()
+            ));
+        }
+        match (rs274_on(&text), rs274::run(&p.path)) {
+            (Ok(canon), Ok(orig)) => {
+                problems.extend(
+                    compare_with_rs274(&after, &canon)
                         .into_iter()
-                        .map(|s| format!("original: {s}")),
-                ),
-                Err(e) => problems.push(format!("original: {e}")),
-            }
-            let text = match moved_program(p, &src, &d) {
-                Ok((t, _)) => t,
-                Err(e) => {
-                    problems.push(e);
-                    return problems;
-                }
-            };
-            let (after, out) = interp::holes(&text, &d);
-            if out.has_errors() {
-                problems.push("the rewritten program is refused by holecomp".into());
-            }
-            if after.len() != before.len() {
-                problems.push(format!(
-                    "{} holes before the rewrite, {} after",
-                    before.len(),
-                    after.len()
-                ));
-            }
-            match (rs274_on(&text), rs274::run(&p.path)) {
-                (Ok(canon), Ok(orig)) => {
-                    problems.extend(
-                        compare_with_rs274(&after, &canon)
-                            .into_iter()
-                            .map(|s| format!("rewritten: {s}")),
-                    );
-                    problems.extend(compare_z_moves(&before, &orig, &canon));
-                }
-                (Err(e), _) | (_, Err(e)) => problems.push(format!("rewritten: {e}")),
-            }
-            if problems.is_empty() {
-                eprintln!(
-                    "rs274 agrees before and after the rewrite: {} ({} holes)",
-                    p.rel,
-                    before.len()
+                        .map(|s| format!("rewritten: {s}")),
                 );
+                problems.extend(compare_z_moves(&before, &orig, &canon));
             }
-            problems
-        },
-    );
+            (Err(e), _) | (_, Err(e)) => problems.push(format!("rewritten: {e}")),
+        }
+        if problems.is_empty() {
+            eprintln!(
+                "rs274 agrees before and after the rewrite: {} ({} holes)",
+                p.rel,
+                before.len()
+            );
+        }
+        problems
+    });
 }
 
 /// Moves every hole of `src` by [`shift`] and returns what is wrong after re-parsing.
@@ -546,7 +529,7 @@ fn round_trip_text(name: &str, src: &str, dialect: &str) -> Vec<String> {
         path,
     };
     assert_eq!(p.dialect().name, dialect);
-    rewrite_round_trip(&p)
+    on_accepted(&p, rewrite_round_trip)
 }
 
 /// Found by `random_drilling_programs_round_trip_and_move_exactly`. Fails today

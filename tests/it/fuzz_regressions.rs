@@ -1,6 +1,6 @@
 //! Findings of the fuzz targets (`fuzz/`), each kept as the input that found it.
 
-use crate::common::run_ok;
+use crate::common::{extrapolating_launch_container, run_ok};
 use approx::abs_diff_eq;
 use holecomp::correct::{correct, find_stamp, stamp_offset, Models};
 use holecomp::dialect::Dialect;
@@ -74,14 +74,8 @@ fn regression_first_cycle_without_a_move_before_kept_its_xy() {
         );
     }
     // Through correct() with the sample sidecar (extrapolating: X2 is off the lattice).
-    let p = crate::common::root().join("samples/launch-container/launch-container.holecomp.toml");
-    let text = std::fs::read_to_string(&p)
-        .unwrap()
-        .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
-        .replace("max_correction = 4.0", "max_correction = 1.0e6"); // no practical limit (the default is 10 mm)
-    let side = holecomp::sidecar::parse(&text, &p).unwrap();
-    let models = Models::fit(&side).unwrap();
-    let c = correct(src, &d, &side, &models, false).unwrap_or_else(|e| panic!("{e}"));
+    let (side, models) = extrapolating_launch_container();
+    let c = correct(src, &d, side, models, false).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(c.holes.len(), 1);
 }
 
@@ -94,15 +88,8 @@ fn regression_first_cycle_without_a_move_before_kept_its_xy() {
 fn regression_mcall_depth_rounding_added_up_past_half_a_unit() {
     let src = b"%_N_G70_INCH_MPF\n;$PATH;CYCLE A BLOCK ITHOUT\"X/~Y DRILL\nN10 G17 G90 G70\nN20 G1 X0 Y0 Z2\nN30 MCALL CYCLE81(2, 0, 0.1, -0.5, )\nN40 X1.25 Y0.75\nN45 M8\nN50 X2.5\nN60 MCALL\nN70 X4 Y4\nN80 M30\n";
     let d = Dialect::builtin("sinumerik").unwrap();
-    let p = crate::common::root().join("samples/launch-container/launch-container.holecomp.toml");
-    let text = std::fs::read_to_string(&p)
-        .unwrap()
-        .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
-        .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
-        .replace("max_correction = 4.0", "max_correction = 1.0e6"); // no practical limit (the default is 10 mm)
-    let side = holecomp::sidecar::parse(&text, &p).unwrap();
-    let models = Models::fit(&side).unwrap();
-    let c = correct(src, &d, &side, &models, false).unwrap_or_else(|e| panic!("{e}"));
+    let (side, models) = extrapolating_launch_container();
+    let c = correct(src, &d, side, models, false).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(c.holes.len(), 2);
     // And with shifts half a unit apart, through the rewriter alone.
     for (a, b) in [(0.02394, 0.02399), (0.02399, 0.02394), (-0.01, -0.01004)] {

@@ -3,40 +3,17 @@
 //! increments are recomputed so every absolute position survives a move, and a move
 //! commutes with re-parsing (every hole moves by exactly its offset, nothing else does).
 
-use crate::common::{honest_refusal, within_half_unit, MoveShare};
+use crate::common::{extrapolating_launch_container, honest_refusal, within_half_unit, MoveShare};
 use crate::programs::{accepted_program, DIALECTS};
 use approx::abs_diff_eq;
-use holecomp::correct::{correct, find_stamp, Models, Refusal};
+use holecomp::correct::{correct, find_stamp, Refusal};
 use holecomp::dialect::Dialect;
 use holecomp::interp::{self, BlockView, CycleId, DrillPoint, Motion, Observer};
 use holecomp::rewrite::format::{format_number, Style};
 use holecomp::rewrite::{apply, rewrite, Target};
-use holecomp::sidecar::Sidecar;
 use holecomp::syntax::{number_at, Severity};
 use proptest::prelude::*;
 use std::sync::OnceLock;
-
-/// The launch-container sidecar, extrapolating outside its corner lattice and supports
-/// and without a limit, so that random programs anywhere get corrected.
-fn sidecar() -> &'static (Sidecar, Models) {
-    static S: OnceLock<(Sidecar, Models)> = OnceLock::new();
-    S.get_or_init(|| {
-        let p =
-            crate::common::root().join("samples/launch-container/launch-container.holecomp.toml");
-        let text = std::fs::read_to_string(&p)
-            .unwrap()
-            .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
-            .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
-            .replace("max_correction = 4.0", "max_correction = 1.0e6"); // no practical limit (the default is 10 mm)
-        assert!(
-            text.contains("outside = \"extrapolate\"\nspan_axis"),
-            "{text}"
-        );
-        let side = holecomp::sidecar::parse(&text, &p).unwrap();
-        let models = Models::fit(&side).unwrap();
-        (side, models)
-    })
-}
 
 fn dialects() -> &'static [Dialect] {
     static D: OnceLock<Vec<Dialect>> = OnceLock::new();
@@ -341,7 +318,7 @@ proptest! {
     /// stamp is replaced, not added.
     #[test]
     fn stamped_output_is_refused(src in crate::lexer::drilling_program()) {
-        let (side, models) = sidecar();
+        let (side, models) = extrapolating_launch_container();
         for d in dialects() {
             let src = crate::common::with_repeat_word(src.as_bytes(), d);
             let src = String::from_utf8(src).unwrap();

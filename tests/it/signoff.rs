@@ -2,18 +2,9 @@
 //! verdict gates `correct` (`--deny`), and `holecomp verify` at the machine names the
 //! line or the file that differs.
 
-use crate::common::{bin, files, read_json, sample_copy};
+use crate::common::{edit, files, read_json, run_in, sample_copy};
 use std::fs;
 use std::path::Path;
-
-fn run(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = bin().current_dir(dir).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn stamp_of(program: &Path) -> String {
     fs::read_to_string(program)
@@ -24,20 +15,13 @@ fn stamp_of(program: &Path) -> String {
         .to_string()
 }
 
-/// Replaces the first occurrence of `from` in a file (which must contain it).
-fn edit(path: &Path, from: &str, to: &str) {
-    let text = fs::read_to_string(path).unwrap();
-    assert!(text.contains(from), "{} has no `{from}`", path.display());
-    fs::write(path, text.replacen(from, to, 1)).unwrap();
-}
-
 const LC: &str = "launch-container.nc";
 const LC_OUT: &str = "launch-container.corrected.nc";
 
 #[test]
 fn moving_a_corner_hole_by_1_mm_in_the_csv_changes_the_stamps_measurement_hash() {
     let dir = sample_copy("launch-container");
-    let (code, _, err) = run(dir.path(), &["correct", LC]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
     assert_eq!(code, 0, "{err}");
     let before = stamp_of(&dir.path().join(LC_OUT));
     // C1's measured x, 1 mm further.
@@ -46,7 +30,7 @@ fn moving_a_corner_hole_by_1_mm_in_the_csv_changes_the_stamps_measurement_hash()
         "C1,corner,50.000,50.000,0.000,50.4202,",
         "C1,corner,50.000,50.000,0.000,51.4202,",
     );
-    let (code, _, err) = run(
+    let (code, _, err) = run_in(
         dir.path(),
         &["correct", LC, "--deny", "none", "-o", "again.nc"],
     );
@@ -79,7 +63,7 @@ fn moving_a_corner_hole_by_1_mm_in_the_csv_changes_the_stamps_measurement_hash()
 #[test]
 fn every_report_names_each_input_file_with_its_sha256() {
     let dir = sample_copy("fuselage-joint");
-    let (code, _, err) = run(
+    let (code, _, err) = run_in(
         dir.path(),
         &[
             "correct",
@@ -119,7 +103,7 @@ fn the_summary_line_ends_with_the_verdict_and_deny_warn_refuses_writing_nothing(
     let dir = sample_copy("fuselage-joint");
     let before = files(dir.path());
     // The y surface explains 22.7 % of the variance: a warn.
-    let (code, _, err) = run(
+    let (code, _, err) = run_in(
         dir.path(),
         &[
             "correct",
@@ -135,7 +119,7 @@ fn the_summary_line_ends_with_the_verdict_and_deny_warn_refuses_writing_nothing(
     assert!(err.contains("R² 22.7 %"), "{err}");
     assert!(err.contains("nothing was written"), "{err}");
     assert_eq!(files(dir.path()), before, "nothing may be written");
-    let (code, _, err) = run(dir.path(), &["correct", "fuselage-joint.ngc"]);
+    let (code, _, err) = run_in(dir.path(), &["correct", "fuselage-joint.ngc"]);
     assert_eq!(code, 0, "{err}");
     let first = err.lines().next().unwrap();
     assert!(
@@ -154,13 +138,13 @@ fn a_check_hole_out_of_tolerance_fails_and_refuses_unless_deny_none() {
         "[limits]\ntolerance = 0.05\n",
     );
     let before = files(dir.path());
-    let (code, _, err) = run(dir.path(), &["correct", LC, "--report", "r.json"]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC, "--report", "r.json"]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("the verdict is fail"), "{err}");
     assert!(err.contains("0.0569 mm (K1)"), "{err}");
     assert!(err.contains("--deny none"), "{err}");
     assert_eq!(files(dir.path()), before, "nothing may be written");
-    let (code, _, err) = run(
+    let (code, _, err) = run_in(
         dir.path(),
         &["correct", LC, "--deny", "none", "--report", "r.json"],
     );
@@ -172,7 +156,7 @@ fn a_check_hole_out_of_tolerance_fails_and_refuses_unless_deny_none() {
     assert_eq!(v["verdict"]["workpiece"]["check_holes"][0]["id"], "K1");
     // Half the default tolerance is 0.05 too: the sample itself is a warn, written.
     let dir = sample_copy("launch-container");
-    let (code, _, err) = run(dir.path(), &["correct", LC]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("verdict warn (workpiece: largest check-hole residual 0.0569 mm (K1) against tolerance 0.1000 mm"), "{err}");
 }
@@ -180,10 +164,10 @@ fn a_check_hole_out_of_tolerance_fails_and_refuses_unless_deny_none() {
 #[test]
 fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
     let dir = sample_copy("launch-container");
-    let (code, _, err) = run(dir.path(), &["correct", LC]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
     assert_eq!(code, 0, "{err}");
     let before = files(dir.path());
-    let (code, out, err) = run(dir.path(), &["verify", LC_OUT]);
+    let (code, out, err) = run_in(dir.path(), &["verify", LC_OUT]);
     assert_eq!(code, 0, "{err}");
     let program_sha = holecomp::correct::sha256(&fs::read(dir.path().join(LC)).unwrap());
     assert!(
@@ -196,9 +180,9 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
     assert!(out.contains("launch-container.refs.csv (sha256 "), "{out}");
     assert_eq!(files(dir.path()), before, "verify writes nothing");
     // --report writes what correct would have written.
-    let (code, _, err) = run(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
+    let (code, _, err) = run_in(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = run(dir.path(), &["correct", LC, "--report", "c.md"]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC, "--report", "c.md"]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(
         fs::read(dir.path().join("v.md")).unwrap(),
@@ -211,7 +195,7 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
         out_dir.path().join("on-the-control.nc"),
     )
     .unwrap();
-    let (code, out, err) = run(
+    let (code, out, err) = run_in(
         out_dir.path(),
         &[
             "verify",
@@ -228,7 +212,7 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("verified: on-the-control.nc is"), "{out}");
     // Without a default name, --original is asked for.
-    let (code, _, err) = run(out_dir.path(), &["verify", "on-the-control.nc"]);
+    let (code, _, err) = run_in(out_dir.path(), &["verify", "on-the-control.nc"]);
     assert_eq!(code, 1);
     assert!(err.contains("--original"), "{err}");
 }
@@ -236,7 +220,7 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
 #[test]
 fn verify_names_the_line_edited_by_hand() {
     let dir = sample_copy("launch-container");
-    let (code, _, err) = run(dir.path(), &["correct", LC]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
     assert_eq!(code, 0, "{err}");
     let path = dir.path().join(LC_OUT);
     let text = fs::read_to_string(&path).unwrap();
@@ -250,7 +234,7 @@ fn verify_names_the_line_edited_by_hand() {
     let edited = line.replacen(&x, &format!("{:.3}", x.parse::<f64>().unwrap() + 0.1), 1);
     edit(&path, line, &edited);
     let before = files(dir.path());
-    let (code, out, err) = run(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
+    let (code, out, err) = run_in(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
     assert_eq!(code, 1, "{out}{err}");
     assert!(
         err.contains(&format!(
@@ -269,14 +253,14 @@ fn verify_names_the_line_edited_by_hand() {
 #[test]
 fn verify_names_the_measurement_file_that_changed() {
     let dir = sample_copy("launch-container");
-    let (code, _, err) = run(dir.path(), &["correct", LC]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
     assert_eq!(code, 0, "{err}");
     edit(
         &dir.path().join("launch-container.refs.csv"),
         "K2,check,2950.000,550.000,0.000,2950.4220,",
         "K2,check,2950.000,550.000,0.000,2950.4230,",
     );
-    let (code, _, err) = run(dir.path(), &["verify", LC_OUT]);
+    let (code, _, err) = run_in(dir.path(), &["verify", LC_OUT]);
     assert_eq!(code, 1, "{err}");
     assert!(
         err.contains("not verified: launch-container.refs.csv (reference_holes.csv) has sha256"),
@@ -285,14 +269,14 @@ fn verify_names_the_measurement_file_that_changed() {
     assert!(err.contains("changed since the correction"), "{err}");
     // The sidecar itself.
     let dir = sample_copy("fuselage-joint");
-    let (code, _, err) = run(dir.path(), &["correct", "fuselage-joint.ngc"]);
+    let (code, _, err) = run_in(dir.path(), &["correct", "fuselage-joint.ngc"]);
     assert_eq!(code, 0, "{err}");
     edit(
         &dir.path().join("fuselage-joint.holecomp.toml"),
         "[axis]\n",
         "[axis]\n# re-measured\n",
     );
-    let (code, _, err) = run(dir.path(), &["verify", "fuselage-joint.corrected.ngc"]);
+    let (code, _, err) = run_in(dir.path(), &["verify", "fuselage-joint.corrected.ngc"]);
     assert_eq!(code, 1, "{err}");
     assert!(
         err.contains("fuselage-joint.holecomp.toml (sidecar) has sha256"),
@@ -303,13 +287,13 @@ fn verify_names_the_measurement_file_that_changed() {
 #[test]
 fn verify_refuses_a_program_without_a_stamp_or_with_a_changed_original() {
     let dir = sample_copy("launch-container");
-    let (code, _, err) = run(dir.path(), &["verify", LC, "--original", LC]);
+    let (code, _, err) = run_in(dir.path(), &["verify", LC, "--original", LC]);
     assert_eq!(code, 1);
     assert!(err.contains("not verified: no stamp"), "{err}");
-    let (code, _, err) = run(dir.path(), &["correct", LC]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
     assert_eq!(code, 0, "{err}");
     edit(&dir.path().join(LC), "M30", "M30 ");
-    let (code, _, err) = run(dir.path(), &["verify", LC_OUT]);
+    let (code, _, err) = run_in(dir.path(), &["verify", LC_OUT]);
     assert_eq!(code, 1);
     assert!(
         err.contains("the original program launch-container.nc has sha256"),
@@ -328,7 +312,7 @@ fn fewer_than_two_check_holes_is_a_warn_saying_the_honest_error_is_not_measured(
         .map(|l| format!("{l}\n"))
         .collect();
     fs::write(&refs, kept).unwrap();
-    let (code, _, err) = run(dir.path(), &["correct", LC, "--report", "r.md"]);
+    let (code, _, err) = run_in(dir.path(), &["correct", LC, "--report", "r.md"]);
     assert_eq!(code, 0, "{err}");
     assert!(
         err.contains("verdict warn (workpiece: 1 check hole(s), fewer than 2: the fit's honest error is not measured"),
@@ -345,14 +329,14 @@ fn fewer_than_two_check_holes_is_a_warn_saying_the_honest_error_is_not_measured(
 #[test]
 fn batch_carries_the_verdict_and_honours_deny() {
     let dir = sample_copy("fuselage-joint");
-    let (code, out, err) = run(dir.path(), &["batch", "."]);
+    let (code, out, err) = run_in(dir.path(), &["batch", "."]);
     assert_eq!(code, 0, "{err}");
     let line: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
     assert_eq!(line["status"], "corrected", "{out}");
     assert_eq!(line["verdict"], "warn", "{out}");
     let dir = sample_copy("fuselage-joint");
     let before = files(dir.path());
-    let (code, out, err) = run(dir.path(), &["batch", ".", "--deny", "warn"]);
+    let (code, out, err) = run_in(dir.path(), &["batch", ".", "--deny", "warn"]);
     assert_eq!(code, 1, "{out}{err}");
     let line: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
     assert_eq!(line["status"], "error", "{out}");
@@ -374,7 +358,7 @@ fn an_axis_component_that_explains_its_variance_is_ok_with_its_figures() {
         "components = [\"x\", \"y\"]",
         "components = [\"x\"]",
     );
-    let (code, _, err) = run(
+    let (code, _, err) = run_in(
         dir.path(),
         &[
             "correct",
@@ -418,11 +402,11 @@ fn verify_checks_a_heidenhain_program() {
         }
     }
     let dir = tmp.path().join("heidenhain-launch-container");
-    let (code, _, err) = run(&dir, &["correct", "heidenhain-launch-container.h"]);
+    let (code, _, err) = run_in(&dir, &["correct", "heidenhain-launch-container.h"]);
     assert_eq!(code, 0, "{err}");
     let out = "heidenhain-launch-container.corrected.h";
     let before = files(&dir);
-    let (code, said, err) = run(&dir, &["verify", out]);
+    let (code, said, err) = run_in(&dir, &["verify", out]);
     assert_eq!(code, 0, "{err}");
     assert!(said.contains("verified:"), "{said}{err}");
     assert_eq!(files(&dir), before, "verify writes nothing");
@@ -438,7 +422,7 @@ fn verify_checks_a_heidenhain_program() {
     let v: f64 = line[x..end].parse().unwrap();
     let edited = format!("{}{:.3}{}", &line[..x], v + 0.001, &line[end..]);
     edit(&dir.join(out), line, &edited);
-    let (code, _, err) = run(&dir, &["verify", out]);
+    let (code, _, err) = run_in(&dir, &["verify", out]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains(&format!("line {} differs", i + 1)), "{err}");
 }

@@ -10,7 +10,9 @@
 mod props;
 mod samples;
 
-use crate::common::{bin, expected, root, shift, snapshot_settings};
+use crate::common::{
+    bin, expected, extrapolating_launch_container, root, shift, snapshot_settings,
+};
 use holecomp::correct::{correct_with, FrontEnd, Models};
 use holecomp::dialect::Dialect;
 use holecomp::heidenhain::{self, lex, program, PointTable, Program, Tables};
@@ -486,7 +488,7 @@ fn the_read_back_check_catches_a_number_off_by_one_unit() {
 
 #[test]
 fn the_library_correct_dispatches_klartext_by_dialect() {
-    let (side, models) = fuzz_setup();
+    let (side, models) = extrapolating_launch_container();
     let d = Dialect::builtin("heidenhain").unwrap();
     for rel in [
         "tests/data/heidenhain/ok/cycles.h",
@@ -532,24 +534,6 @@ fn numbers_are_written_klartext_style() {
     assert_eq!(heidenhain::write_number(-0.0001, 0, 3), "+0.000");
     assert_eq!(heidenhain::write_number(-2.5, 0, 4), "-2.5000");
     assert_eq!(heidenhain::write_number(1.23456, 5, 3), "+1.23456");
-}
-
-/// The launch-container measurements, extrapolating and without a limit (as the fuzz
-/// target has them).
-fn fuzz_setup() -> &'static (holecomp::sidecar::Sidecar, Models) {
-    static S: std::sync::OnceLock<(holecomp::sidecar::Sidecar, Models)> =
-        std::sync::OnceLock::new();
-    S.get_or_init(|| {
-        let p = root().join("samples/launch-container/launch-container.holecomp.toml");
-        let text = fs::read_to_string(&p)
-            .unwrap()
-            .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
-            .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
-            .replace("max_correction = 4.0", "");
-        let side = holecomp::sidecar::parse(&text, &p).unwrap();
-        let models = Models::fit(&side).unwrap();
-        (side, models)
-    })
 }
 
 /// A program without block numbers gets none: the copies are inserted as written and no

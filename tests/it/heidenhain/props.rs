@@ -210,7 +210,7 @@ proptest! {
         seed in any::<usize>(),
         muts in proptest::collection::vec(mutation(), 1..4),
     ) {
-        let (side, models) = fuzz_setup();
+        let (side, models) = extrapolating_launch_container();
         let (path, src) = &seeds()[seed % seeds().len()];
         let data = mutate(src, &muts);
         let d = heidenhain::dialect();
@@ -252,7 +252,7 @@ proptest! {
     ) {
         let text = render(&steps, inch, m89);
         let src = text.as_bytes();
-        let (side, models) = fuzz_setup();
+        let (side, models) = extrapolating_launch_container();
         let d = heidenhain::dialect();
         let fe = Program::default();
         let c = match correct_with(src, &d, &fe, side, models, false) {
@@ -327,7 +327,7 @@ fn fuzz_case(data: &[u8]) -> Result<(), String> {
     if glued != data {
         return Err("the lexer lost bytes".into());
     }
-    let (side, models) = fuzz_setup();
+    let (side, models) = extrapolating_launch_container();
     let d = heidenhain::dialect();
     let fronts: [Box<dyn FrontEnd>; 2] = [
         Box::new(Program::default()),

@@ -2,6 +2,7 @@
 //! `verify` and `--units`.
 
 use super::*;
+use crate::common::run_in;
 
 /// The shared snapshot settings, with the folder named from the repository root (this
 /// file is one level deeper than the others).
@@ -283,15 +284,6 @@ fn refusal_messages_are_snapshotted() {
 // ---------------------------------------------------------------------------------------
 // `verify` on a corrected point table and on a program that uses one; `--units` against
 // the units a program or table states.
-
-fn run_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let o = bin().current_dir(dir).args(args).output().unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn verify_checks_a_corrected_point_table_byte_for_byte_and_names_an_edited_row() {
