@@ -592,14 +592,7 @@ impl SampleJob {
     /// The report in the format `ext` names (`diff`, `md`, `json`, `csv`, `html`), the
     /// corrected program under its default name.
     pub fn render(&self, ext: &str) -> String {
-        let bytes = self
-            .report(&self.default_output())
-            .render_for(
-                Path::new(&format!("report.{ext}")),
-                holecomp::report::diff::Color::Never,
-            )
-            .unwrap();
-        String::from_utf8(bytes).unwrap()
+        render(&self.report(&self.default_output()), ext)
     }
 
     /// The job's report, its corrected program named `output`.
@@ -736,4 +729,33 @@ pub fn extrapolating_launch_container(
         let models = holecomp::correct::Models::fit(&side).unwrap();
         (side, models)
     })
+}
+
+/// [`run_in`], requiring exit status 0 (failing with its standard error otherwise):
+/// standard output and standard error.
+#[track_caller]
+pub fn ok_in(dir: &Path, args: &[&str]) -> (String, String) {
+    let (code, out, err) = run_in(dir, args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    (out, err)
+}
+
+/// [`run_in`], requiring a refusal: exit status 1 and the folder holding the same files
+/// as before; standard error.
+#[track_caller]
+pub fn refused_in(dir: &Path, args: &[&str]) -> String {
+    let before = files(dir);
+    let (code, out, err) = run_in(dir, args);
+    assert_eq!(code, 1, "{args:?}: {out}{err}");
+    assert_eq!(files(dir), before, "{args:?}: nothing may be written");
+    err
+}
+
+/// Requires `text` to contain each of `needles`, failing with the first one missing and
+/// the whole text.
+#[track_caller]
+pub fn assert_mentions(text: &str, needles: &[&str]) {
+    for n in needles {
+        assert!(text.contains(n), "no `{n}` in:\n{text}");
+    }
 }

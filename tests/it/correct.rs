@@ -2,8 +2,8 @@
 //! stamp, limits, and refusals that must leave nothing on disk.
 
 use crate::common::{
-    bin, edit, files, read_json, rewrite_number_rows, rewrite_rows, root, run_ok, run_refused,
-    sample_copy, snapshot_settings,
+    bin, edit, files, read_json, refused_in, rewrite_number_rows, rewrite_rows, root, run_ok,
+    run_refused, sample_copy, snapshot_settings, SampleJob,
 };
 use approx::abs_diff_eq;
 use holecomp::correct::{correct, Models};
@@ -12,43 +12,25 @@ use holecomp::report::{diff::Color, Report};
 use std::fs;
 
 fn run_sample(name: &str, program: &str) -> (String, String) {
-    let dir = root().join("samples").join(name);
-    let path = dir.join(program);
-    let src = fs::read(&path).unwrap();
-    let d = Dialect::for_path(&path);
-    let side = holecomp::sidecar::load(&path.with_extension("holecomp.toml")).unwrap();
-    let models = Models::fit(&side).unwrap();
-    let c = correct(&src, &d, &side, &models, false).unwrap();
+    let job = SampleJob::new(name, program);
+    let (d, c) = (&job.dialect, &job.corrected);
     // Re-parse: every hole is where the correction put it, within the resolution.
-    let (after, out) = holecomp::interp::holes(&c.output, &d);
+    let (after, out) = holecomp::interp::holes(&c.output, d);
     assert!(!out.has_errors());
     assert_eq!(after.len(), c.holes.len());
     for (h, a) in c.holes.iter().zip(&after) {
         for (k, got) in [a.x, a.y, a.z, a.r].into_iter().enumerate() {
             assert!(
-                crate::common::within_half_unit(&d, h.hole.units, got, h.corrected[k]),
+                crate::common::within_half_unit(d, h.hole.units, got, h.corrected[k]),
                 "{name} hole {} axis {k}: {got} vs {}",
                 h.hole.index,
                 h.corrected[k]
             );
         }
     }
-    let rel = format!("samples/{name}/{program}");
-    let report = Report {
-        program: rel.clone(),
-        output: {
-            let (stem, ext) = rel.rsplit_once('.').unwrap();
-            format!("{stem}.corrected.{ext}")
-        },
-        dialect: d.name.clone(),
-        source: &src,
-        sidecar: &side,
-        models: &models,
-        corrected: &c,
-    };
     (
         String::from_utf8(c.output.clone()).unwrap(),
-        report.diff(Color::Never),
+        job.report(&job.default_output()).diff(Color::Never),
     )
 }
 
@@ -122,31 +104,23 @@ fn stamped_output_is_refused_unless_forced() {
         .success());
     let once = dir.path().join("launch-container.corrected.nc");
     let again = dir.path().join("again.nc");
-    let err = run_refused(
-        bin()
-            .arg("correct")
+    let correct_again = || {
+        let mut cmd = bin();
+        cmd.arg("correct")
             .arg(&once)
             .arg("--sidecar")
             .arg(dir.path().join("launch-container.holecomp.toml"))
             .arg("-o")
-            .arg(&again),
-    );
+            .arg(&again);
+        cmd
+    };
+    let err = run_refused(&mut correct_again());
     assert!(
         err.contains("line 3") && err.contains("stamp") && err.contains("--force"),
         "{err}"
     );
     assert!(!again.exists());
-    run_ok(
-        bin()
-            .arg("correct")
-            .arg(&once)
-            .arg("--sidecar")
-            .arg(dir.path().join("launch-container.holecomp.toml"))
-            .arg("-o")
-            .arg(&again)
-            .arg("--force")
-            .arg("-q"),
-    );
+    run_ok(correct_again().arg("--force").arg("-q"));
     let text = fs::read_to_string(&again).unwrap();
     assert_eq!(
         text.matches("(holecomp ").count(),
@@ -431,23 +405,16 @@ fn errors_in_the_position_columns(dir: &std::path::Path) {
 fn errors_in_the_position_columns_are_refused_by_the_default_limit() {
     let dir = sample_copy("launch-container");
     errors_in_the_position_columns(dir.path());
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["correct", "launch-container.nc", "--report", "lc.md"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    // Neither the corrected program nor lc.md.
+    let err = refused_in(
+        dir.path(),
+        &["correct", "launch-container.nc", "--report", "lc.md"],
+    );
     assert!(
         err.contains("hold the measured positions of the holes, not their errors"),
         "{err}"
     );
     assert!(err.contains("nothing was written"), "{err}");
-    let left = files(dir.path());
-    assert!(
-        !left.iter().any(|f| f.contains("corrected") || f == "lc.md"),
-        "{left:?}"
-    );
 }
 
 /// The default limit is 10 mm (in inch for an inch sidecar: the unit test
@@ -469,13 +436,7 @@ fn the_default_limit_is_ten_mm_and_is_named() {
         g[5] = format!("{:.4}", mx + 10.0);
         Some(g.join(","))
     });
-    let out = bin()
-        .current_dir(dir.path())
-        .args(["correct", "launch-container.nc"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let err = refused_in(dir.path(), &["correct", "launch-container.nc"]);
     assert!(
         err.contains(
             "the default max_correction of 10 mm (the sidecar sets no [limits] max_correction)"
@@ -679,18 +640,12 @@ fn tracker_errors_in_the_position_columns_get_the_hint() {
     let toml = d.join("fuselage-joint.holecomp.toml");
     edit(&toml, "[limits]\nmax_correction = 1.0\n", "");
     edit(&toml, "outside = \"refuse\"", "outside = \"extrapolate\"");
-    let out = bin()
-        .current_dir(d)
-        .args(["correct", "fuselage-joint.ngc"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    // No corrected program, nor anything else.
+    let err = refused_in(d, &["correct", "fuselage-joint.ngc"]);
     assert!(
         err.contains("hold the measured positions, not the errors"),
         "{err}"
     );
-    assert!(!d.join("fuselage-joint.corrected.ngc").exists());
 }
 
 /// One hole of each sample whose sidecar enables only the bilinear surface, against an
@@ -736,13 +691,7 @@ fn the_small_samples_agree_with_an_independent_bilinear_computation() {
         ),
     ];
     for (name, program, i, want, text) in cases {
-        let dir = root().join("samples").join(name);
-        let path = dir.join(program);
-        let src = fs::read(&path).unwrap();
-        let d = Dialect::for_path(&path);
-        let side = holecomp::sidecar::load(&path.with_extension("holecomp.toml")).unwrap();
-        let models = Models::fit(&side).unwrap();
-        let c = correct(&src, &d, &side, &models, false).unwrap();
+        let c = SampleJob::new(name, program).corrected;
         let h = &c.holes[i];
         for (k, w) in want.iter().enumerate() {
             assert!(

@@ -2,7 +2,9 @@
 //! verdict gates `correct` (`--deny`), and `holecomp verify` at the machine names the
 //! line or the file that differs.
 
-use crate::common::{edit, files, read_json, run_in, sample_copy};
+use crate::common::{
+    assert_mentions, edit, files, ok_in, read_json, refused_in, run_in, sample_copy,
+};
 use std::fs;
 use std::path::Path;
 
@@ -15,14 +17,19 @@ fn stamp_of(program: &Path) -> String {
         .to_string()
 }
 
+/// A copy of the sample `name`, corrected (`holecomp correct PROGRAM` succeeded in it).
+fn corrected_copy(name: &str, program: &str) -> tempfile::TempDir {
+    let dir = sample_copy(name);
+    ok_in(dir.path(), &["correct", program]);
+    dir
+}
+
 const LC: &str = "launch-container.nc";
 const LC_OUT: &str = "launch-container.corrected.nc";
 
 #[test]
 fn moving_a_corner_hole_by_1_mm_in_the_csv_changes_the_stamps_measurement_hash() {
-    let dir = sample_copy("launch-container");
-    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
-    assert_eq!(code, 0, "{err}");
+    let dir = corrected_copy("launch-container", LC);
     let before = stamp_of(&dir.path().join(LC_OUT));
     // C1's measured x, 1 mm further.
     edit(
@@ -30,11 +37,10 @@ fn moving_a_corner_hole_by_1_mm_in_the_csv_changes_the_stamps_measurement_hash()
         "C1,corner,50.000,50.000,0.000,50.4202,",
         "C1,corner,50.000,50.000,0.000,51.4202,",
     );
-    let (code, _, err) = run_in(
+    ok_in(
         dir.path(),
         &["correct", LC, "--deny", "none", "-o", "again.nc"],
     );
-    assert_eq!(code, 0, "{err}");
     let after = stamp_of(&dir.path().join("again.nc"));
     let field = |s: &str, key: &str| {
         s.split_whitespace()
@@ -63,7 +69,7 @@ fn moving_a_corner_hole_by_1_mm_in_the_csv_changes_the_stamps_measurement_hash()
 #[test]
 fn every_report_names_each_input_file_with_its_sha256() {
     let dir = sample_copy("fuselage-joint");
-    let (code, _, err) = run_in(
+    ok_in(
         dir.path(),
         &[
             "correct",
@@ -76,7 +82,6 @@ fn every_report_names_each_input_file_with_its_sha256() {
             "r.html",
         ],
     );
-    assert_eq!(code, 0, "{err}");
     let sha = |name: &str| holecomp::correct::sha256(&fs::read(dir.path().join(name)).unwrap());
     for r in ["r.md", "r.json", "r.html"] {
         let text = fs::read_to_string(dir.path().join(r)).unwrap();
@@ -101,9 +106,8 @@ fn every_report_names_each_input_file_with_its_sha256() {
 #[test]
 fn the_summary_line_ends_with_the_verdict_and_deny_warn_refuses_writing_nothing() {
     let dir = sample_copy("fuselage-joint");
-    let before = files(dir.path());
     // The y surface explains 22.7 % of the variance: a warn.
-    let (code, _, err) = run_in(
+    let err = refused_in(
         dir.path(),
         &[
             "correct",
@@ -114,13 +118,11 @@ fn the_summary_line_ends_with_the_verdict_and_deny_warn_refuses_writing_nothing(
             "r.md",
         ],
     );
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains("the verdict is warn"), "{err}");
-    assert!(err.contains("R² 22.7 %"), "{err}");
-    assert!(err.contains("nothing was written"), "{err}");
-    assert_eq!(files(dir.path()), before, "nothing may be written");
-    let (code, _, err) = run_in(dir.path(), &["correct", "fuselage-joint.ngc"]);
-    assert_eq!(code, 0, "{err}");
+    assert_mentions(
+        &err,
+        &["the verdict is warn", "R² 22.7 %", "nothing was written"],
+    );
+    let (_, err) = ok_in(dir.path(), &["correct", "fuselage-joint.ngc"]);
     let first = err.lines().next().unwrap();
     assert!(
         first.contains("; verdict warn (axis: y: R² 22.7 %"),
@@ -137,18 +139,15 @@ fn a_check_hole_out_of_tolerance_fails_and_refuses_unless_deny_none() {
         "[limits]\n",
         "[limits]\ntolerance = 0.05\n",
     );
-    let before = files(dir.path());
-    let (code, _, err) = run_in(dir.path(), &["correct", LC, "--report", "r.json"]);
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains("the verdict is fail"), "{err}");
-    assert!(err.contains("0.0569 mm (K1)"), "{err}");
-    assert!(err.contains("--deny none"), "{err}");
-    assert_eq!(files(dir.path()), before, "nothing may be written");
-    let (code, _, err) = run_in(
+    let err = refused_in(dir.path(), &["correct", LC, "--report", "r.json"]);
+    assert_mentions(
+        &err,
+        &["the verdict is fail", "0.0569 mm (K1)", "--deny none"],
+    );
+    ok_in(
         dir.path(),
         &["correct", LC, "--deny", "none", "--report", "r.json"],
     );
-    assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = read_json(dir.path().join("r.json"));
     assert_eq!(v["verdict"]["level"], "fail");
     assert_eq!(v["verdict"]["checks"][0]["subject"], "workpiece");
@@ -156,19 +155,15 @@ fn a_check_hole_out_of_tolerance_fails_and_refuses_unless_deny_none() {
     assert_eq!(v["verdict"]["workpiece"]["check_holes"][0]["id"], "K1");
     // Half the default tolerance is 0.05 too: the sample itself is a warn, written.
     let dir = sample_copy("launch-container");
-    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
-    assert_eq!(code, 0, "{err}");
+    let (_, err) = ok_in(dir.path(), &["correct", LC]);
     assert!(err.contains("verdict warn (workpiece: largest check-hole residual 0.0569 mm (K1) against tolerance 0.1000 mm"), "{err}");
 }
 
 #[test]
 fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
-    let dir = sample_copy("launch-container");
-    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
-    assert_eq!(code, 0, "{err}");
+    let dir = corrected_copy("launch-container", LC);
     let before = files(dir.path());
-    let (code, out, err) = run_in(dir.path(), &["verify", LC_OUT]);
-    assert_eq!(code, 0, "{err}");
+    let (out, _) = ok_in(dir.path(), &["verify", LC_OUT]);
     let program_sha = holecomp::correct::sha256(&fs::read(dir.path().join(LC)).unwrap());
     assert!(
         out.starts_with(&format!(
@@ -180,10 +175,8 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
     assert!(out.contains("launch-container.refs.csv (sha256 "), "{out}");
     assert_eq!(files(dir.path()), before, "verify writes nothing");
     // --report writes what correct would have written.
-    let (code, _, err) = run_in(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
-    assert_eq!(code, 0, "{err}");
-    let (code, _, err) = run_in(dir.path(), &["correct", LC, "--report", "c.md"]);
-    assert_eq!(code, 0, "{err}");
+    ok_in(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
+    ok_in(dir.path(), &["correct", LC, "--report", "c.md"]);
     assert_eq!(
         fs::read(dir.path().join("v.md")).unwrap(),
         fs::read(dir.path().join("c.md")).unwrap()
@@ -195,7 +188,7 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
         out_dir.path().join("on-the-control.nc"),
     )
     .unwrap();
-    let (code, out, err) = run_in(
+    let (out, _) = ok_in(
         out_dir.path(),
         &[
             "verify",
@@ -209,7 +202,6 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
                 .unwrap(),
         ],
     );
-    assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("verified: on-the-control.nc is"), "{out}");
     // Without a default name, --original is asked for.
     let (code, _, err) = run_in(out_dir.path(), &["verify", "on-the-control.nc"]);
@@ -219,9 +211,7 @@ fn verify_passes_on_the_correction_and_writes_nothing_but_its_report() {
 
 #[test]
 fn verify_names_the_line_edited_by_hand() {
-    let dir = sample_copy("launch-container");
-    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
-    assert_eq!(code, 0, "{err}");
+    let dir = corrected_copy("launch-container", LC);
     let path = dir.path().join(LC_OUT);
     let text = fs::read_to_string(&path).unwrap();
     let (n, line) = text
@@ -233,9 +223,8 @@ fn verify_names_the_line_edited_by_hand() {
     let x: String = line[1..].split(' ').next().unwrap().to_string();
     let edited = line.replacen(&x, &format!("{:.3}", x.parse::<f64>().unwrap() + 0.1), 1);
     edit(&path, line, &edited);
-    let before = files(dir.path());
-    let (code, out, err) = run_in(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
-    assert_eq!(code, 1, "{out}{err}");
+    // Nothing written, not even --report.
+    let err = refused_in(dir.path(), &["verify", LC_OUT, "--report", "v.md"]);
     assert!(
         err.contains(&format!(
             "not verified: line {} differs: it reads `{edited}`, the correction writes `{line}`",
@@ -243,18 +232,11 @@ fn verify_names_the_line_edited_by_hand() {
         )),
         "{err}"
     );
-    assert_eq!(
-        files(dir.path()),
-        before,
-        "nothing written, not even --report"
-    );
 }
 
 #[test]
 fn verify_names_the_measurement_file_that_changed() {
-    let dir = sample_copy("launch-container");
-    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
-    assert_eq!(code, 0, "{err}");
+    let dir = corrected_copy("launch-container", LC);
     edit(
         &dir.path().join("launch-container.refs.csv"),
         "K2,check,2950.000,550.000,0.000,2950.4220,",
@@ -262,15 +244,15 @@ fn verify_names_the_measurement_file_that_changed() {
     );
     let (code, _, err) = run_in(dir.path(), &["verify", LC_OUT]);
     assert_eq!(code, 1, "{err}");
-    assert!(
-        err.contains("not verified: launch-container.refs.csv (reference_holes.csv) has sha256"),
-        "{err}"
+    assert_mentions(
+        &err,
+        &[
+            "not verified: launch-container.refs.csv (reference_holes.csv) has sha256",
+            "changed since the correction",
+        ],
     );
-    assert!(err.contains("changed since the correction"), "{err}");
     // The sidecar itself.
-    let dir = sample_copy("fuselage-joint");
-    let (code, _, err) = run_in(dir.path(), &["correct", "fuselage-joint.ngc"]);
-    assert_eq!(code, 0, "{err}");
+    let dir = corrected_copy("fuselage-joint", "fuselage-joint.ngc");
     edit(
         &dir.path().join("fuselage-joint.holecomp.toml"),
         "[axis]\n",
@@ -290,8 +272,7 @@ fn verify_refuses_a_program_without_a_stamp_or_with_a_changed_original() {
     let (code, _, err) = run_in(dir.path(), &["verify", LC, "--original", LC]);
     assert_eq!(code, 1);
     assert!(err.contains("not verified: no stamp"), "{err}");
-    let (code, _, err) = run_in(dir.path(), &["correct", LC]);
-    assert_eq!(code, 0, "{err}");
+    ok_in(dir.path(), &["correct", LC]);
     edit(&dir.path().join(LC), "M30", "M30 ");
     let (code, _, err) = run_in(dir.path(), &["verify", LC_OUT]);
     assert_eq!(code, 1);
@@ -312,8 +293,7 @@ fn fewer_than_two_check_holes_is_a_warn_saying_the_honest_error_is_not_measured(
         .map(|l| format!("{l}\n"))
         .collect();
     fs::write(&refs, kept).unwrap();
-    let (code, _, err) = run_in(dir.path(), &["correct", LC, "--report", "r.md"]);
-    assert_eq!(code, 0, "{err}");
+    let (_, err) = ok_in(dir.path(), &["correct", LC, "--report", "r.md"]);
     assert!(
         err.contains("verdict warn (workpiece: 1 check hole(s), fewer than 2: the fit's honest error is not measured"),
         "{err}"
@@ -329,8 +309,7 @@ fn fewer_than_two_check_holes_is_a_warn_saying_the_honest_error_is_not_measured(
 #[test]
 fn batch_carries_the_verdict_and_honours_deny() {
     let dir = sample_copy("fuselage-joint");
-    let (code, out, err) = run_in(dir.path(), &["batch", "."]);
-    assert_eq!(code, 0, "{err}");
+    let (out, _) = ok_in(dir.path(), &["batch", "."]);
     let line: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
     assert_eq!(line["status"], "corrected", "{out}");
     assert_eq!(line["verdict"], "warn", "{out}");
@@ -358,7 +337,7 @@ fn an_axis_component_that_explains_its_variance_is_ok_with_its_figures() {
         "components = [\"x\", \"y\"]",
         "components = [\"x\"]",
     );
-    let (code, _, err) = run_in(
+    let (_, err) = ok_in(
         dir.path(),
         &[
             "correct",
@@ -369,7 +348,6 @@ fn an_axis_component_that_explains_its_variance_is_ok_with_its_figures() {
             "r.json",
         ],
     );
-    assert_eq!(code, 0, "{err}");
     assert!(
         err.lines().next().unwrap().ends_with("; verdict ok"),
         "{err}"
@@ -402,8 +380,7 @@ fn verify_checks_a_heidenhain_program() {
         }
     }
     let dir = tmp.path().join("heidenhain-launch-container");
-    let (code, _, err) = run_in(&dir, &["correct", "heidenhain-launch-container.h"]);
-    assert_eq!(code, 0, "{err}");
+    ok_in(&dir, &["correct", "heidenhain-launch-container.h"]);
     let out = "heidenhain-launch-container.corrected.h";
     let before = files(&dir);
     let (code, said, err) = run_in(&dir, &["verify", out]);

@@ -390,18 +390,21 @@ fn synthetic_rewrite_reads_back_and_changes_only_numbers_words_and_definitions()
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-#[test]
-fn a_different_tool_axis_shift_inserts_a_cycle_definition_before_the_hole() {
-    let src = b"0 BEGIN PGM T MM\n1 CYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=+0 Q204=+10 Q211=+0\n2 L X+10 Y+10 R0 FMAX M99\n3 L X+20 FMAX M99\n4 L X+30 FMAX M99\n5 END PGM T MM\n";
-    let fe = Program::default();
-    // Holes 0 and 2 sink 0.1 mm, hole 1 rises 0.2 mm.
-    let rw = fe.rewrite(src, &mut |h| {
+/// `src` rewritten by the Klartext front end with holes 0 and 2 sunk 0.1 mm and hole 1
+/// raised 0.2 mm (a Z shift that differs between holes of one cycle definition).
+fn holes_1_up_others_down(src: &[u8]) -> String {
+    let rw = Program::default().rewrite(src, &mut |h| {
         Target::moved(h, [0.0, 0.0, if h.index == 1 { 0.2 } else { -0.1 }])
     });
     assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
-    let out = String::from_utf8(apply(src, &rw.patches).unwrap()).unwrap();
+    String::from_utf8(apply(src, &rw.patches).unwrap()).unwrap()
+}
+
+#[test]
+fn a_different_tool_axis_shift_inserts_a_cycle_definition_before_the_hole() {
+    let src = b"0 BEGIN PGM T MM\n1 CYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=+0 Q204=+10 Q211=+0\n2 L X+10 Y+10 R0 FMAX M99\n3 L X+20 FMAX M99\n4 L X+30 FMAX M99\n5 END PGM T MM\n";
     assert_eq!(
-        out,
+        holes_1_up_others_down(src),
         "0 BEGIN PGM T MM\n1 CYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=-0.100 Q204=+10 Q211=+0\n2 L X+10 Y+10 R0 FMAX M99\n3 CYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=+0.200 Q204=+10 Q211=+0\n4 L X+20 FMAX M99\n5 CYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=-0.100 Q204=+10 Q211=+0\n6 L X+30 FMAX M99\n7 END PGM T MM\n",
         "the copies are numbered in sequence and every later block follows them"
     );
@@ -541,14 +544,8 @@ fn numbers_are_written_klartext_style() {
 #[test]
 fn a_program_without_block_numbers_gets_unnumbered_copies() {
     let src = b"BEGIN PGM T MM\nCYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=+0 Q204=+10 Q211=+0\nL X+10 Y+10 R0 FMAX M99\nL X+20 FMAX M99\nEND PGM T MM\n";
-    let fe = Program::default();
-    let rw = fe.rewrite(src, &mut |h| {
-        Target::moved(h, [0.0, 0.0, if h.index == 1 { 0.2 } else { -0.1 }])
-    });
-    assert!(!rw.has_errors(), "{:?}", rw.diagnostics);
-    let out = String::from_utf8(apply(src, &rw.patches).unwrap()).unwrap();
     assert_eq!(
-        out,
+        holes_1_up_others_down(src),
         "BEGIN PGM T MM\nCYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=-0.100 Q204=+10 Q211=+0\nL X+10 Y+10 R0 FMAX M99\nCYCL DEF 200 DRILLING Q200=+2 Q201=-5 Q206=+150 Q202=+5 Q210=+0 Q203=+0.200 Q204=+10 Q211=+0\nL X+20 FMAX M99\nEND PGM T MM\n"
     );
 }

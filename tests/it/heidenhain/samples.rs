@@ -2,7 +2,7 @@
 //! `verify` and `--units`.
 
 use super::*;
-use crate::common::run_in;
+use crate::common::{ok_in, run_in};
 
 /// The shared snapshot settings, with the folder named from the repository root (this
 /// file is one level deeper than the others).
@@ -290,8 +290,7 @@ fn verify_checks_a_corrected_point_table_byte_for_byte_and_names_an_edited_row()
     let dir = samples_copy();
     let d = dir.path().join("heidenhain-point-table");
     for f in ["heidenhain-point-table.pnt", "heidenhain-point-table.h"] {
-        let (code, _, err) = run_in(&d, &["correct", f]);
-        assert_eq!(code, 0, "{err}");
+        ok_in(&d, &["correct", f]);
     }
     // The table itself: no stamp (every byte but the numbers kept), recomputed instead.
     let table = d.join("heidenhain-point-table.corrected.pnt");
@@ -351,7 +350,7 @@ fn units_on_the_command_line_must_agree_with_the_table_and_the_program() {
     let dir = samples_copy();
     let d = dir.path().join("heidenhain-point-table");
     // The table says MM: --units mm is accepted, --units inch refused with the BEGIN line.
-    let (code, _, err) = run_in(
+    ok_in(
         &d,
         &[
             "correct",
@@ -362,7 +361,6 @@ fn units_on_the_command_line_must_agree_with_the_table_and_the_program() {
             "a.pnt",
         ],
     );
-    assert_eq!(code, 0, "{err}");
     for cmd in [&["holes"][..], &["check"], &["correct", "-o", "b.pnt"]] {
         let mut args = cmd.to_vec();
         args.extend(["heidenhain-point-table.pnt", "--units", "inch"]);
