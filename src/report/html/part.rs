@@ -23,8 +23,6 @@ struct PartView {
     hole_pts: Vec<(f64, f64)>,
     /// Sidecar units to the report's.
     to_prog: f64,
-    min: (f64, f64),
-    max: (f64, f64),
     /// The larger side of the data box before the margin.
     extent: f64,
     fr: Frame,
@@ -97,8 +95,6 @@ impl PartView {
         Some(PartView {
             hole_pts,
             to_prog,
-            min,
-            max,
             extent,
             fr,
             width,
@@ -112,10 +108,10 @@ impl PartView {
     /// Whether box `b` lies inside the data box on the drawing.
     fn contains(&self, b: &Rect) -> bool {
         let fr = &self.fr;
-        b.x0 >= fr.x(self.min.0)
-            && b.x1 <= fr.x(self.max.0)
-            && b.y0 >= fr.y(self.max.1)
-            && b.y1 <= fr.y(self.min.1)
+        b.x0 >= fr.x(fr.min.0)
+            && b.x1 <= fr.x(fr.max.0)
+            && b.y0 >= fr.y(fr.max.1)
+            && b.y1 <= fr.y(fr.min.1)
     }
 }
 
@@ -143,7 +139,7 @@ pub(super) fn plot_part(page: &mut String, r: &Report<'_>, u: Units) {
         figure(view.max_xy, 4)
     );
     legend(page, r);
-    let (fr, min, max) = (&view.fr, view.min, view.max);
+    let (fr, min, max) = (&view.fr, view.fr.min, view.fr.max);
     open_figure(page, "part-plot", "part plot", view.width, view.height);
     page.push_str("<defs><marker id=\"arrow\" viewBox=\"0 0 10 10\" refX=\"9\" refY=\"5\" markerWidth=\"6\" markerHeight=\"6\" orient=\"auto-start-reverse\"><path d=\"M0 0L10 5L0 10z\" fill=\"#cf222e\"/></marker></defs>\n");
     fr.data_box(page, min, max, "#ffffff", "#d0d7de");
@@ -345,7 +341,7 @@ fn place_label(
 fn scale_bar(page: &mut String, view: &PartView, u: Units) {
     let (fr, factor) = (&view.fr, view.factor);
     let bar_len = nice_floor(0.2 * view.extent);
-    let bx = fr.x(view.min.0);
+    let bx = fr.x(fr.min.0);
     let by = view.height - 12.0;
     let _ = writeln!(
         page,

@@ -58,8 +58,9 @@ pub(super) fn colour(t: f64) -> String {
 
 /// Maps data coordinates into an SVG box with equal scale on both axes (y up).
 pub(super) struct Frame {
-    pub x0: f64,
-    pub y0: f64,
+    /// The data box, lower and upper corner.
+    pub min: (f64, f64),
+    pub max: (f64, f64),
     pub scale: f64,
     pub left: f64,
     pub top: f64,
@@ -81,8 +82,8 @@ impl Frame {
         let h = (max.1 - min.1).max(1e-9);
         let scale = (width / w).min(max_height / h);
         Frame {
-            x0: min.0,
-            y0: min.1,
+            min,
+            max,
             scale,
             left: left + (width - w * scale) / 2.0,
             top,
@@ -90,10 +91,10 @@ impl Frame {
         }
     }
     pub(super) fn x(&self, x: f64) -> f64 {
-        self.left + (x - self.x0) * self.scale
+        self.left + (x - self.min.0) * self.scale
     }
     pub(super) fn y(&self, y: f64) -> f64 {
-        self.top + self.height - (y - self.y0) * self.scale
+        self.top + self.height - (y - self.min.1) * self.scale
     }
 
     /// Draws the data box `min..max` as a rectangle filled with `fill`, outlined with
@@ -192,7 +193,7 @@ impl Axes<'_> {
         );
         let (bottom, top_y) = match yr {
             Some(y) => (fr.y(y.0), fr.y(y.1)),
-            None => (fr.y(fr.y0), fr.top),
+            None => (fr.y(fr.min.1), fr.top),
         };
         let (xt, xd) = ticks(xr.0, xr.1, 10);
         page.push_str("<g class=\"axes\">\n");
