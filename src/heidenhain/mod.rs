@@ -26,7 +26,7 @@ pub use program::{tables_used, Tables};
 
 /// Writes a Klartext number: explicit sign, at least `min` decimals (more if the number
 /// it replaces had more), never `-0`.
-pub fn write_number(v: f64, frac: usize, min: usize) -> String {
+pub(crate) fn write_number(v: f64, frac: usize, min: usize) -> String {
     let d = frac.max(min);
     let body = format!("{:.*}", d, v.abs());
     let zero = body.bytes().all(|b| b == b'0' || b == b'.');
@@ -38,7 +38,7 @@ pub fn write_number(v: f64, frac: usize, min: usize) -> String {
 }
 
 /// The value a written number reads back as.
-pub fn read_number(text: &str) -> f64 {
+pub(crate) fn read_number(text: &str) -> f64 {
     text.trim().parse().unwrap_or(f64::NAN)
 }
 
@@ -289,5 +289,48 @@ impl FrontEnd for PointTable {
 
     fn stamp_offset(&self, _src: &[u8]) -> Option<usize> {
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn numbers_are_written_klartext_style() {
+        assert_eq!(write_number(100.4126, 0, 3), "+100.413");
+        assert_eq!(write_number(-0.0001, 0, 3), "+0.000");
+        assert_eq!(write_number(-2.5, 0, 4), "-2.5000");
+        assert_eq!(write_number(1.23456, 5, 3), "+1.23456");
+    }
+
+    proptest! {
+        /// A Klartext number reads back (as the lexer reads it) within half a unit of its
+        /// last digit, with an explicit sign and at least the resolution's decimals, never
+        /// `-0`.
+        #[test]
+        fn klartext_numbers_read_back_within_half_a_unit(
+            v in -99_999.0f64..99_999.0,
+            frac in 0usize..6,
+            inch in any::<bool>(),
+        ) {
+            let min = if inch { 4 } else { 3 };
+            let text = write_number(v, frac, min);
+            let n = lex::number(text.as_bytes());
+            prop_assert!(n.is_some(), "`{}`", text);
+            let n = n.unwrap();
+            prop_assert!(text.starts_with(['+', '-']), "`{}`", text);
+            prop_assert_eq!(n.frac, frac.max(min), "`{}`", text);
+            prop_assert_eq!(read_number(&text), n.value, "`{}`", text);
+            let decimals = frac.max(min);
+            prop_assert!(
+                crate::rewrite::resolution::within_half_unit(n.value, v, decimals),
+                "{} -> `{}` ({})", v, text, if inch { "inch" } else { "mm" }
+            );
+            if n.value == 0.0 {
+                prop_assert!(text.starts_with('+'), "negative zero `{}`", text);
+            }
+        }
     }
 }

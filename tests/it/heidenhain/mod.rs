@@ -477,8 +477,9 @@ fn the_read_back_check_catches_a_number_off_by_one_unit() {
     });
     let mut patches = rw.patches.clone();
     let k = patches.iter().position(|p| !p.range.is_empty()).unwrap();
-    let v = heidenhain::read_number(&patches[k].text) + 0.001;
-    patches[k].text = heidenhain::write_number(v, 3, 3);
+    // One unit (0.001 mm) more, written as Klartext writes it: sign and three decimals.
+    let v: f64 = patches[k].text.parse::<f64>().unwrap() + 0.001;
+    patches[k].text = format!("{v:+.3}");
     let out = apply(&src, &patches).unwrap();
     let (again, _) = fe.holes(&out);
     let off = targets.iter().zip(&again).any(|(t, a)| {
@@ -529,14 +530,6 @@ fn m140_mb_max_makes_z_unknown() {
         .find(|d| d.severity == Severity::Error)
         .expect("IZ from an unknown Z");
     assert_eq!(LineIndex::new(src).line_col(e.range.start), (5, 5));
-}
-
-#[test]
-fn numbers_are_written_klartext_style() {
-    assert_eq!(heidenhain::write_number(100.4126, 0, 3), "+100.413");
-    assert_eq!(heidenhain::write_number(-0.0001, 0, 3), "+0.000");
-    assert_eq!(heidenhain::write_number(-2.5, 0, 4), "-2.5000");
-    assert_eq!(heidenhain::write_number(1.23456, 5, 3), "+1.23456");
 }
 
 /// A program without block numbers gets none: the copies are inserted as written and no

@@ -292,32 +292,6 @@ proptest! {
             Err(e) => prop_assert!(false, "--force refused: {e}"),
         }
     }
-
-    /// A Klartext number reads back (as the lexer reads it) within half a unit of its last
-    /// digit, with an explicit sign and at least the resolution's decimals, never `-0`.
-    #[test]
-    fn klartext_numbers_read_back_within_half_a_unit(
-        v in -99_999.0f64..99_999.0,
-        frac in 0usize..6,
-        inch in any::<bool>(),
-    ) {
-        let min = if inch { 4 } else { 3 };
-        let text = heidenhain::write_number(v, frac, min);
-        let n = lex::number(text.as_bytes());
-        prop_assert!(n.is_some(), "`{}`", text);
-        let n = n.unwrap();
-        prop_assert!(text.starts_with(['+', '-']), "`{}`", text);
-        prop_assert_eq!(n.frac, frac.max(min), "`{}`", text);
-        let u = if inch { Units::Inch } else { Units::Mm };
-        let decimals = frac.max(min);
-        prop_assert!(
-            holecomp::rewrite::resolution::within_half_unit(n.value, v, decimals),
-            "{} -> `{}` ({})", v, text, u.name()
-        );
-        if n.value == 0.0 {
-            prop_assert!(text.starts_with('+'), "negative zero `{}`", text);
-        }
-    }
 }
 
 /// What the `klartext` fuzz target checks, on one input, as both a program and a table.
