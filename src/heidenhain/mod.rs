@@ -4,7 +4,8 @@
 //! own interpreter and writer ([`program`]) and its point-table reader ([`table`]); they
 //! yield the same [`DrillPoint`]s and [`Patch`]es as the word-address side, so the job
 //! ([`crate::correct`]), the models and the reports are shared. What data can carry
-//! (cycles, refusals, resolution) is in `grammars/heidenhain.toml`, compiled by the `grammar` module.
+//! (cycles, refusals, resolution) is in `grammars/heidenhain.toml`, compiled by the
+//! `grammar` module.
 //!
 //! Semantics (see the README): a hole's X/Y is the position where the cycle is called;
 //! its Z is the bottom, surface + depth (`Q203 + Q201`), its R the set-up clearance height
