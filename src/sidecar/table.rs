@@ -335,17 +335,17 @@ impl TableProblem {
 #[derive(Clone, Debug)]
 pub struct Table {
     /// Column names as written in the header (trimmed, quotes removed).
-    pub header: Vec<String>,
+    pub(crate) header: Vec<String>,
     /// Canonical column names: lower case, unit suffix removed.
     canonical: Vec<String>,
     /// The units named by each column's suffix, if any.
     column_units: Vec<Option<Units>>,
     /// The separator found on the header line.
-    pub separator: Separator,
+    pub(crate) separator: Separator,
     /// The header's 1-based line number.
-    pub header_line: usize,
+    pub(crate) header_line: usize,
     /// Data rows: 1-based line number and the fields.
-    pub rows: Vec<Row>,
+    pub(crate) rows: Vec<Row>,
 }
 
 /// One data row.
