@@ -36,7 +36,7 @@ pub struct Sidecar {
     pub path: PathBuf,
     /// The raw bytes of the sidecar file, for the sha256 stamp.
     #[serde(skip)]
-    pub bytes: Vec<u8>,
+    pub(crate) bytes: Vec<u8>,
     /// Units of the sidecar and of its CSV files.
     pub units: Units,
     /// Reference holes (empty when `[reference_holes]` is absent).
