@@ -7,7 +7,7 @@ use super::table::Table;
 use super::{GravityOptions, SidecarError};
 use crate::model::solvers::SolverKind;
 use crate::model::workpiece::CornerLattice;
-use crate::model::{ReferenceHole, Role, Vec3};
+use crate::model::{ReferenceHole, Role};
 use crate::units::Units;
 
 const ROLES: &str = "`corner`, `interior`, `check`";
@@ -59,15 +59,12 @@ pub(super) fn parse(
                 })
             }
         };
-        let mut v = [0.0; 6];
-        for (k, &c) in cols.iter().enumerate() {
-            v[k] = t.number(row, c).map_err(table_err)?;
-        }
+        let (nominal, measured) = t.position_pair(row, &cols).map_err(table_err)?;
         holes.push(ReferenceHole {
             id: id_text,
             role,
-            nominal: Vec3::new(v[0], v[1], v[2]),
-            measured: Vec3::new(v[3], v[4], v[5]),
+            nominal,
+            measured,
             row: row.line,
         });
     }

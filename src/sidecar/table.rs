@@ -14,6 +14,7 @@
 
 use std::fmt;
 
+use crate::model::Vec3;
 use crate::units::Units;
 
 /// The field separator detected from the header line.
@@ -494,6 +495,20 @@ impl Table {
             *c = self.require(name, units)?;
         }
         Ok(cols)
+    }
+
+    /// A row's position and its measurement, read from the [`positions`](Self::positions)
+    /// columns in their order (the first field that is not a number is the error).
+    pub(crate) fn position_pair(
+        &self,
+        row: &Row,
+        cols: &[usize; 6],
+    ) -> Result<(Vec3, Vec3), TableProblem> {
+        let mut v = [0.0; 6];
+        for (k, &c) in cols.iter().enumerate() {
+            v[k] = self.number(row, c)?;
+        }
+        Ok((Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5])))
     }
 
     /// The text of a field, or a missing-value error.

@@ -2,7 +2,7 @@
 
 use super::table::{Table, TableProblem};
 use super::SidecarError;
-use crate::model::{Approach, TrackerPoint, Vec3};
+use crate::model::{Approach, TrackerPoint};
 use crate::units::Units;
 
 /// Reads the rows of a tracker table; `csv` is the path shown in messages.
@@ -24,10 +24,7 @@ pub(super) fn parse(
     }
     let mut points = Vec::with_capacity(t.rows.len());
     for row in &t.rows {
-        let mut v = [0.0; 6];
-        for (k, &c) in cols.iter().enumerate() {
-            v[k] = t.number(row, c).map_err(table_err)?;
-        }
+        let (commanded, measured) = t.position_pair(row, &cols).map_err(table_err)?;
         let dir = match t.opt_text(row, direction) {
             None => None,
             Some("+") => Some(Approach::Positive),
@@ -43,8 +40,8 @@ pub(super) fn parse(
             }
         };
         points.push(TrackerPoint {
-            commanded: Vec3::new(v[0], v[1], v[2]),
-            measured: Vec3::new(v[3], v[4], v[5]),
+            commanded,
+            measured,
             run: t.opt_text(row, run).map(str::to_string),
             direction: dir,
             row: row.line,
