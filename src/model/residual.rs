@@ -352,8 +352,6 @@ pub(crate) struct VectorField {
     pub off_sd: super::Vec3,
 }
 
-const NAMES: [&str; 3] = ["x", "y", "z"];
-
 impl VectorField {
     /// Fits one field per component where `fit[k]` is true, on positions `at` (only the
     /// `inputs` coordinates are used) with residual vectors `residuals`.
@@ -364,7 +362,7 @@ impl VectorField {
         fit: [bool; 3],
         settings: &ResidualSettings,
     ) -> Result<VectorField, GpError> {
-        let axes: Vec<&str> = inputs.iter().map(|&k| NAMES[k]).collect();
+        let axes: Vec<&str> = inputs.iter().map(|&k| super::AXIS_NAMES[k]).collect();
         let points: Vec<Vec<f64>> = at
             .iter()
             .map(|p| inputs.iter().map(|&k| p[k]).collect())
@@ -381,7 +379,7 @@ impl VectorField {
                     ..settings.clone()
                 };
                 let mut c = fit_component(
-                    NAMES[k],
+                    super::AXIS_NAMES[k],
                     &axes,
                     &points,
                     &values,
@@ -449,7 +447,7 @@ impl VectorField {
 
     /// The input axes' names.
     pub(crate) fn input_names(&self) -> Vec<&'static str> {
-        self.inputs.iter().map(|&k| NAMES[k]).collect()
+        self.inputs.iter().map(|&k| super::AXIS_NAMES[k]).collect()
     }
 }
 

@@ -106,7 +106,7 @@ pub(super) fn validate(
     }
     let lattice = CornerLattice::of(holes).map_err(|e| rows(None, e.to_string()))?;
     if let Some(g) = gravity {
-        let axis = ["x", "y", "z"][g.span_axis];
+        let axis = crate::model::AXIS_NAMES[g.span_axis];
         for h in holes.iter().filter(|h| evaluated_by_gravity(h.role)) {
             if !within_supports(g, h.nominal) {
                 return Err(rows(

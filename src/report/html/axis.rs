@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 const NAMES: [&str; 3] = ["X", "Y", "Z"];
 
 /// Component names as the text names them.
-const COMPONENTS: [&str; 3] = ["x", "y", "z"];
+const COMPONENTS: [&str; 3] = crate::model::AXIS_NAMES;
 
 /// What both maps show: the measured box, the axes they are drawn over and the error
 /// components whose length they plot.
