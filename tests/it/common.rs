@@ -705,7 +705,7 @@ pub fn edit(path: &Path, from: &str, to: &str) {
 /// supports and without a practical limit (1e6; the default is 10 mm), so that any
 /// program that drills gets corrected: the setup of the property tests and the fuzz
 /// regressions, as the fuzz targets have it (`fuzz/fuzz_targets/common.rs`).
-pub fn extrapolating_without_limit(sidecar: &str) -> String {
+fn extrapolating_without_limit(sidecar: &str) -> String {
     let text = sidecar
         .replace("outside = \"refuse\"", "outside = \"extrapolate\"")
         .replace("[gravity]\n", "[gravity]\noutside = \"extrapolate\"\n")
