@@ -3,7 +3,7 @@
 
 use super::*;
 
-impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Sinumerik drilling calls: the position block places X/Y; a tool-axis shift goes
     /// into the cycle's RFP and DP.
     pub(super) fn call_block(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
@@ -113,7 +113,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         match insert {
             None => {
                 for (r, t) in edits {
-                    self.patches.push(Patch { range: r, text: t });
+                    self.patches.push(r, &t);
                 }
             }
             Some((at, nl)) => {
@@ -124,10 +124,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                     args.replace_range(a..b, t);
                 }
                 let text = format!("MCALL {}{}{}", c.name, args, nl);
-                self.patches.push(Patch {
-                    range: at..at,
-                    text,
-                });
+                self.patches.push(at..at, &text);
             }
         }
         written_dz

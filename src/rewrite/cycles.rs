@@ -2,7 +2,7 @@
 
 use super::*;
 
-impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// A rigid tap (`G33.1 Z..`) at the current XY: the positioning block moves to the
     /// hole's X/Y and the Z word to its bottom; the tool returns to where it started.
     pub(super) fn tap_block(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
@@ -159,10 +159,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 self.flush(ctx.insert_at, ins);
                 return;
             };
-            self.patches.push(Patch {
-                range: rep.range.clone(),
-                text: "1".into(),
-            });
+            self.patches.push(rep.range.clone(), "1");
             self.flush(ctx.insert_at, ins);
             let nl = match &ctx.newline {
                 Some(r) => String::from_utf8_lossy(&v.src[r.clone()]).into_owned(),
@@ -188,10 +185,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             if ctx.newline.is_none() {
                 lines.truncate(lines.len() - nl.len());
             }
-            self.patches.push(Patch {
-                range: at..at,
-                text: lines,
-            });
+            self.patches.push(at..at, &lines);
             return;
         }
         self.flush(ctx.insert_at, ins);

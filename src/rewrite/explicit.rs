@@ -22,7 +22,7 @@ pub(super) struct OpenBuf {
     pub(super) moves: Vec<HoleMove>,
 }
 
-impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Moves the XY of the last positioning block to `xy` (explicit drilling and in-place
     /// drilling calls). Returns false when there is no such block.
     pub(super) fn reposition(&mut self, xy: [f64; 2], range: Range<usize>) -> bool {
@@ -61,7 +61,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             });
             return false;
         };
-        self.patches.drain(pm.patches.clone());
+        self.patches.remove(pm.patches.clone());
         // The positioning block is written in its own units (G20/G21 may stand between it
         // and the plunge): convert the target there and the written values back.
         let to_pm = self.units.factor_to(pm.units);

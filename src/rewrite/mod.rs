@@ -32,7 +32,8 @@ use crate::syntax::{Diagnostic, TokenKind};
 use explicit::OpenBuf;
 use format::Style;
 pub(crate) use patch::sort_mostly_sorted;
-pub use patch::{apply, OverlapError, Patch};
+pub(crate) use patch::Pending;
+pub use patch::{apply, Emit, OverlapError, Patch};
 use std::ops::Range;
 
 /// Where a hole should be drilled: absolute, in the program's units at the hole.
@@ -74,7 +75,8 @@ impl Target {
 /// The result of a rewrite.
 #[derive(Debug, Default)]
 pub struct Rewrite {
-    /// The patches, in the order they were made.
+    /// The patches, in the order [`apply`] takes them (by position). Empty when the
+    /// rewrite emitted them as it went ([`rewrite_into`]).
     pub patches: Vec<Patch>,
     /// What the interpreter and the rewriter found (errors refuse the rewrite).
     pub diagnostics: Vec<Diagnostic>,
@@ -102,10 +104,31 @@ pub fn rewrite(
     dialect: &Dialect,
     target: impl FnMut(&DrillPoint) -> Target,
 ) -> Rewrite {
+    let mut patches = Vec::new();
+    let mut rw = rewrite_into(src, dialect, target, &mut patches);
+    if !rw.has_errors() {
+        rw.patches = patches;
+    }
+    rw
+}
+
+/// [`rewrite`], handing each patch to `to` in order as soon as no later patch can come
+/// before it (the walk keeps a low-water mark: the block it is in, the positioning block
+/// an explicit hole may still move, the open hole's Z moves), so the corrected program
+/// can be written during the walk. A program without holes emits no patch. A refused
+/// program may have emitted some: its output must be dropped.
+pub fn rewrite_into(
+    src: &[u8],
+    dialect: &Dialect,
+    target: impl FnMut(&DrillPoint) -> Target,
+    to: &mut dyn Emit,
+) -> Rewrite {
     let mut rw = Rewriter {
         d: dialect,
         target,
-        patches: Vec::new(),
+        patches: Pending::default(),
+        to,
+        seen_hole: false,
         diags: Vec::new(),
         cpos: [None; 3],
         c_cycle_z: None,
@@ -127,12 +150,16 @@ pub fn rewrite(
     let mut diagnostics = out.diagnostics;
     diagnostics.append(&mut rw.diags);
     diagnostics.sort_by_key(|d| d.range.start);
-    // A refused program is never rewritten: no half-right patches leave this function.
+    // A refused program is never rewritten: no half-right patches leave this function
+    // (the ones emitted already go with an output that is dropped).
     let refused = diagnostics
         .iter()
         .any(|d| d.severity == crate::syntax::Severity::Error);
+    if !refused && out.holes > 0 {
+        rw.patches.flush_all(rw.to);
+    }
     Rewrite {
-        patches: if refused { Vec::new() } else { rw.patches },
+        patches: Vec::new(),
         diagnostics,
         holes: out.holes,
         milling: rw.milling,
@@ -269,9 +296,10 @@ impl Writer {
 }
 
 struct PlaneMove {
-    /// The patches this block made (indices into `Rewriter::patches`; later blocks'
-    /// patches come after them, so removing them shifts nothing that is remembered).
+    /// The patches this block made (their numbers in `Rewriter::patches`).
     patches: Range<usize>,
+    /// Where the block starts: no patch before it is emitted while it may still move.
+    start: usize,
     insert_at: usize,
     slots: [Option<Slot>; 3],
     incremental: bool,
@@ -283,10 +311,14 @@ struct PlaneMove {
     units: crate::units::Units,
 }
 
-struct Rewriter<'d, F> {
+struct Rewriter<'d, 'e, F> {
     d: &'d Dialect,
     target: F,
-    patches: Vec<Patch>,
+    patches: Pending,
+    /// Where the patches go once no later one can come before them.
+    to: &'e mut dyn Emit,
+    /// Whether a hole was seen: a program without holes is left as it is (no patch).
+    seen_hole: bool,
     diags: Vec<Diagnostic>,
     /// The corrected program's position.
     cpos: Position,
@@ -311,7 +343,7 @@ struct Rewriter<'d, F> {
 
 const LETTERS: [u8; 4] = [b'X', b'Y', b'Z', b'R'];
 
-impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Half a unit of the controller's resolution: the depth margin of the geometric
     /// checks (is the tool inside a hole). Whether a value needs writing is decided by
     /// [`Rewriter::same`].
@@ -350,13 +382,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 if self.same(value, s.value) {
                     return s.value;
                 }
-                let mut text = String::new();
-                let written = format::push_number(&mut text, value, s.style, dec);
-                self.patches.push(Patch {
-                    range: s.range.clone(),
-                    text,
-                });
-                written
+                self.patches.push_with(s.range.clone(), |text| {
+                    format::push_number(text, value, s.style, dec)
+                })
             }
             None => {
                 if let Some(v) = implied {
@@ -395,10 +423,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
 
     fn flush(&mut self, at: usize, w: Writer) {
         if !w.text.is_empty() {
-            self.patches.push(Patch {
-                range: at..at,
-                text: w.text,
-            });
+            self.patches.push(at..at, &w.text);
         }
     }
 
@@ -420,7 +445,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             }
         }
         let mut ins = Writer::new(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
-        let first_patch = self.patches.len();
+        let first_patch = self.patches.seq();
         for a in 0..3 {
             let slot = ctx.slots[a].clone();
             match (&slot, v.after[a]) {
@@ -465,7 +490,8 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         self.flush(ctx.insert_at, ins);
         if plane_move && motion != Motion::Arc {
             self.plane = Some(PlaneMove {
-                patches: first_patch..self.patches.len(),
+                patches: first_patch..self.patches.seq(),
+                start: v.start,
                 insert_at: ctx.insert_at,
                 slots: [
                     ctx.slots[0].clone(),
@@ -488,8 +514,28 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
     }
 }
 
-impl<F: FnMut(&DrillPoint) -> Target> Observer for Rewriter<'_, F> {
+impl<F: FnMut(&DrillPoint) -> Target> Observer for Rewriter<'_, '_, F> {
     fn block(&mut self, v: &BlockView<'_>) {
+        self.seen_hole |= !v.holes.is_empty();
+        self.block_patches(v);
+        // Emit what no later block can touch: everything before the next block, the
+        // positioning block an explicit hole may still move and the open hole's moves.
+        const BATCH: usize = 64;
+        if self.seen_hole && self.patches.len() >= BATCH {
+            let mut mark = v.tokens.last().map_or(v.start, |t| t.end as usize);
+            if let Some(pm) = &self.plane {
+                mark = mark.min(pm.start);
+            }
+            if let Some(m) = self.open.as_ref().and_then(|o| o.moves.first()) {
+                mark = mark.min(m.range.start);
+            }
+            self.patches.flush_below(mark, self.to);
+        }
+    }
+}
+
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
+    fn block_patches(&mut self, v: &BlockView<'_>) {
         // The plunge the tool leaves is written first, in the units it was drilled in.
         let skip = match v.closes {
             Some(c) => {

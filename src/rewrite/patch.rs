@@ -45,6 +45,134 @@ pub fn apply(src: &[u8], patches: &[Patch]) -> Result<Vec<u8>, OverlapError> {
     Ok(out)
 }
 
+/// Where finished patches go, in the order the corrected program has them (by start;
+/// inserts at one offset in the order they were made, before a replacement there): the
+/// job's writer of the corrected program and its `.diff`, or a list.
+pub trait Emit {
+    /// One patch of the original bytes, after every patch that comes before it.
+    fn patch(&mut self, range: Range<usize>, text: &str);
+}
+
+impl Emit for Vec<Patch> {
+    fn patch(&mut self, range: Range<usize>, text: &str) {
+        self.push(Patch {
+            range,
+            text: text.to_string(),
+        });
+    }
+}
+
+/// The order of patches on the original bytes (as [`apply`] takes them): by start, an
+/// insert before a replacement at one offset, then in the order they were made.
+pub(crate) fn order_key(range: &Range<usize>, seq: usize) -> (usize, bool, usize) {
+    (range.start, range.end > range.start, seq)
+}
+
+/// One patch not yet emitted: its text is a range of [`Pending::arena`].
+struct Item {
+    range: Range<usize>,
+    text: Range<usize>,
+    seq: usize,
+}
+
+/// The rewriter's patches that may still change (their text kept in one arena, not a
+/// String each), numbered in the order they were made. Once the walk is past a byte
+/// offset that no later patch can touch (the low-water mark), the patches before it are
+/// emitted in order and forgotten, so the list stays as short as the distance between
+/// the mark and the walk.
+#[derive(Default)]
+pub(crate) struct Pending {
+    items: Vec<Item>,
+    arena: String,
+    next: usize,
+    /// Reused for the patches being emitted, and for the arena.
+    out: Vec<Item>,
+    spare: String,
+}
+
+impl Pending {
+    /// The number the next patch gets: `a..seq()` names the patches made since `a`.
+    pub(crate) fn seq(&self) -> usize {
+        self.next
+    }
+
+    /// How many patches wait.
+    pub(crate) fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Adds a patch.
+    pub(crate) fn push(&mut self, range: Range<usize>, text: &str) {
+        self.push_with(range, |t| t.push_str(text));
+    }
+
+    /// Adds a patch whose text `write` appends to the arena; returns what `write` does.
+    pub(crate) fn push_with<R>(
+        &mut self,
+        range: Range<usize>,
+        write: impl FnOnce(&mut String) -> R,
+    ) -> R {
+        let at = self.arena.len();
+        let r = write(&mut self.arena);
+        self.items.push(Item {
+            range,
+            text: at..self.arena.len(),
+            seq: self.next,
+        });
+        self.next += 1;
+        r
+    }
+
+    /// Drops the patches numbered `seqs` (a positioning block rewritten for its hole).
+    pub(crate) fn remove(&mut self, seqs: Range<usize>) {
+        self.items.retain(|i| !seqs.contains(&i.seq));
+    }
+
+    /// Emits, in order, every patch that starts before `mark` (no later patch may touch
+    /// the bytes before it), and forgets them.
+    pub(crate) fn flush_below(&mut self, mark: usize, to: &mut dyn Emit) {
+        let mut k = 0;
+        while k < self.items.len() {
+            if self.items[k].range.start < mark {
+                let item = self.items.swap_remove(k);
+                self.out.push(item);
+            } else {
+                k += 1;
+            }
+        }
+        self.emit_out(to);
+    }
+
+    /// Emits every patch, in order.
+    pub(crate) fn flush_all(&mut self, to: &mut dyn Emit) {
+        self.out.append(&mut self.items);
+        self.emit_out(to);
+    }
+
+    fn emit_out(&mut self, to: &mut dyn Emit) {
+        if self.out.is_empty() {
+            return;
+        }
+        self.out
+            .sort_unstable_by_key(|i| order_key(&i.range, i.seq));
+        for i in &self.out {
+            to.patch(i.range.clone(), &self.arena[i.text.clone()]);
+        }
+        self.out.clear();
+        // The arena keeps only the texts still waiting (few: the current block's and
+        // a positioning block's).
+        self.items.sort_unstable_by_key(|i| i.seq);
+        let mut kept = std::mem::take(&mut self.spare);
+        kept.clear();
+        for i in &mut self.items {
+            let at = kept.len();
+            kept.push_str(&self.arena[i.text.clone()]);
+            i.text = at..kept.len();
+        }
+        self.spare = std::mem::replace(&mut self.arena, kept);
+    }
+}
+
 /// Sorts `v` by `key` (keys all different), fast for what the rewriter makes: a list in
 /// order but for a few items at its end (the stamp is made last and goes near the top).
 /// The sorted start is kept and each late item inserted where it belongs; a list with
