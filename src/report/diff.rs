@@ -4,6 +4,7 @@
 //! their own bytes, so the diff applies to LF, CR-LF, CR-only and mixed programs and to
 //! programs without a final line end (see ARCHITECTURE.md for why not `similar`).
 
+use crate::io::spill::Spill;
 use crate::rewrite::Patch;
 use std::io::Write;
 use std::ops::Range;
@@ -17,119 +18,66 @@ pub enum Color {
     Always,
 }
 
-/// Where each line starts. A line ends after `\n` only, as `patch` and `git apply` see
-/// it: a lone `\r` (a CR-only or mixed file) is a byte inside a line, and a `\r\n` line
-/// keeps its `\r`. An empty input has no line.
-fn line_starts(src: &[u8]) -> Vec<usize> {
-    let mut v = Vec::with_capacity(src.len() / 16 + 1);
-    if src.is_empty() {
-        return v;
-    }
-    v.push(0);
-    for (i, &b) in src.iter().enumerate() {
-        if b == b'\n' && i + 1 < src.len() {
-            v.push(i + 1);
-        }
-    }
-    v
-}
-
 /// Splits `text` after every `\n`; a last piece without one is a line too (the tests'
-/// reading of a diff; the writer uses [`Out::lines`]).
+/// reading of a diff; the writer uses [`lines`]).
 #[cfg(test)]
 fn split_lines(text: &[u8]) -> Vec<&[u8]> {
     text.split_inclusive(|&b| b == b'\n').collect()
 }
 
-/// One changed run of old lines and the bytes that replace it.
-struct Change {
-    /// First and last old line (0-based, inclusive).
-    lo: usize,
-    hi: usize,
-    /// The new bytes: a range of the one buffer every change's text is kept in.
-    new: Range<usize>,
-}
-
-/// Writes diff lines: `prefix` then the line's own bytes (its `\r\n` or `\n` kept);
-/// a line without a line end gets one and the `\ No newline at end of file` marker,
-/// as `diff` writes it. Colours end before the line end. The text is gathered in one
-/// buffer that is handed to the writer whenever it passes [`Out::CHUNK`].
-struct Out<'w> {
-    buf: Vec<u8>,
-    color: Color,
-    to: &'w mut dyn Write,
-}
-
-impl Out<'_> {
-    const CHUNK: usize = 1 << 16;
-
-    fn line(&mut self, prefix: u8, line: &[u8], code: &str) {
-        let body_end = if line.ends_with(b"\r\n") {
-            line.len() - 2
-        } else if line.ends_with(b"\n") {
-            line.len() - 1
-        } else {
-            line.len()
-        };
-        let paint = self.color == Color::Always && !code.is_empty();
-        if paint {
-            self.paint(code);
-        }
-        self.buf.push(prefix);
-        self.buf.extend_from_slice(&line[..body_end]);
-        if paint {
-            self.buf.extend_from_slice(b"\x1b[0m");
-        }
-        if body_end == line.len() {
-            self.buf
-                .extend_from_slice(b"\n\\ No newline at end of file\n");
-        } else {
-            self.buf.extend_from_slice(&line[body_end..]);
-        }
+/// Appends a diff line: `prefix` then the line's own bytes (its `\r\n` or `\n` kept); a
+/// line without a line end gets one and the `\ No newline at end of file` marker, as
+/// `diff` writes it. Colours end before the line end.
+fn line(buf: &mut Vec<u8>, color: Color, prefix: u8, line: &[u8], code: &str) {
+    let body_end = if line.ends_with(b"\r\n") {
+        line.len() - 2
+    } else if line.ends_with(b"\n") {
+        line.len() - 1
+    } else {
+        line.len()
+    };
+    let paint = color == Color::Always && !code.is_empty();
+    if paint {
+        self::paint(buf, code);
     }
-
-    /// Every line of `text` (split after each `\n`; a last piece without one is a line).
-    fn lines(&mut self, prefix: u8, text: &[u8], code: &str) {
-        for l in text.split_inclusive(|&b| b == b'\n') {
-            self.line(prefix, l, code);
-        }
+    buf.push(prefix);
+    buf.extend_from_slice(&line[..body_end]);
+    if paint {
+        buf.extend_from_slice(b"\x1b[0m");
     }
-
-    fn paint(&mut self, code: &str) {
-        self.buf.extend_from_slice(b"\x1b[");
-        self.buf.extend_from_slice(code.as_bytes());
-        self.buf.push(b'm');
-    }
-
-    fn text(&mut self, t: std::fmt::Arguments<'_>, code: &str) {
-        use std::io::Write as _;
-        if self.color == Color::Always {
-            self.paint(code);
-        }
-        let _ = self.buf.write_fmt(t);
-        if self.color == Color::Always {
-            self.buf.extend_from_slice(b"\x1b[0m");
-        }
-        self.buf.push(b'\n');
-    }
-
-    /// Hands the gathered text to the writer once there is enough of it.
-    fn spill(&mut self) -> std::io::Result<()> {
-        if self.buf.len() >= Self::CHUNK {
-            self.to.write_all(&self.buf)?;
-            self.buf.clear();
-        }
-        Ok(())
-    }
-
-    fn finish(mut self) -> std::io::Result<()> {
-        self.to.write_all(&self.buf)?;
-        self.buf.clear();
-        Ok(())
+    if body_end == line.len() {
+        buf.extend_from_slice(b"\n\\ No newline at end of file\n");
+    } else {
+        buf.extend_from_slice(&line[body_end..]);
     }
 }
 
-/// The number of lines of `text` (as [`Out::lines`] writes them).
+/// Every line of `text` (split after each `\n`; a last piece without one is a line).
+fn lines(buf: &mut Vec<u8>, color: Color, prefix: u8, text: &[u8], code: &str) {
+    for l in text.split_inclusive(|&b| b == b'\n') {
+        line(buf, color, prefix, l, code);
+    }
+}
+
+fn paint(buf: &mut Vec<u8>, code: &str) {
+    buf.extend_from_slice(b"\x1b[");
+    buf.extend_from_slice(code.as_bytes());
+    buf.push(b'm');
+}
+
+/// A header line (`---`, `+++`, `@@`), coloured as a whole.
+fn header(buf: &mut Vec<u8>, color: Color, t: std::fmt::Arguments<'_>, code: &str) {
+    if color == Color::Always {
+        paint(buf, code);
+    }
+    let _ = buf.write_fmt(t);
+    if color == Color::Always {
+        buf.extend_from_slice(b"\x1b[0m");
+    }
+    buf.push(b'\n');
+}
+
+/// The number of lines of `text` (as [`lines`] writes them).
 fn count_lines(text: &[u8]) -> usize {
     memchr::memchr_iter(b'\n', text).count()
         + usize::from(!text.is_empty() && !text.ends_with(b"\n"))
@@ -153,81 +101,7 @@ pub fn unified(
     out
 }
 
-/// The changed runs of old lines, their new text in `arena`.
-fn changes(old: &[u8], starts: &[usize], patches: &[Patch], arena: &mut Vec<u8>) -> Vec<Change> {
-    let n = starts.len();
-    let end_of = |i: usize| starts.get(i + 1).copied().unwrap_or(old.len());
-    let line_of = |at: usize| match starts.binary_search(&at) {
-        Ok(i) => i,
-        Err(i) => i.saturating_sub(1),
-    };
-    // The old lines each patch touches: replacements by their bytes, inserts at a line
-    // start to the line they follow (the first line for an insert at the very start).
-    let mut spans: Vec<(usize, usize, usize)> = patches
-        .iter()
-        .enumerate()
-        .map(|(pi, p)| {
-            let (lo, hi) = if p.range.is_empty() {
-                let l = line_of(p.range.start.saturating_sub(1));
-                (l, l)
-            } else {
-                (line_of(p.range.start), line_of(p.range.end - 1))
-            };
-            (lo, hi, pi)
-        })
-        .collect();
-    crate::rewrite::sort_mostly_sorted(&mut spans, |s| *s);
-    let mut changes: Vec<Change> = Vec::new();
-    let mut group: Vec<&Patch> = Vec::new();
-    let mut k = 0;
-    while k < spans.len() {
-        let (lo, mut hi, _) = spans[k];
-        group.clear();
-        let mark = arena.len();
-        let r = loop {
-            while k < spans.len() && spans[k].0 <= hi {
-                hi = hi.max(spans[k].1);
-                group.push(&patches[spans[k].2]);
-                k += 1;
-            }
-            // Inserts at one offset keep their order, before a replacement there.
-            group.sort_by_key(|p| (p.range.start, !p.range.is_empty()));
-            let r = if n == 0 { 0..0 } else { starts[lo]..end_of(hi) };
-            arena.truncate(mark);
-            let mut at = r.start;
-            for p in &group {
-                let s = p.range.start.clamp(at, old.len());
-                arena.extend_from_slice(&old[at..s]);
-                arena.extend_from_slice(p.text.as_bytes());
-                at = p.range.end.max(s);
-            }
-            if at < r.end {
-                arena.extend_from_slice(&old[at..r.end]);
-            }
-            // New text that no longer ends its last line (an insert whose line end is a
-            // lone CR, at the start of the next line) runs into the next old line: that
-            // line belongs to the change too.
-            if n > 0 && hi + 1 < n && !arena.ends_with(b"\n") {
-                hi += 1;
-                continue;
-            }
-            break r;
-        };
-        if arena[mark..] != old[r] {
-            changes.push(Change {
-                lo,
-                hi,
-                new: mark..arena.len(),
-            });
-        } else {
-            arena.truncate(mark);
-        }
-    }
-    changes
-}
-
-/// [`unified`], written to `to` as it is produced (in chunks of one reused buffer), so
-/// the diff of a large program need not be held in memory.
+/// [`unified`], written to `to` as it is produced (through a [`Stream`]).
 pub fn write_unified(
     to: &mut dyn Write,
     old: &[u8],
@@ -237,91 +111,327 @@ pub fn write_unified(
     context: usize,
     color: Color,
 ) -> std::io::Result<()> {
-    let starts = line_starts(old);
-    let n = starts.len();
-    let end_of = |i: usize| starts.get(i + 1).copied().unwrap_or(old.len());
-    let mut arena = Vec::new();
-    let changes = changes(old, &starts, patches, &mut arena);
-    let mut out = Out {
-        buf: Vec::with_capacity(Out::CHUNK + 4096),
-        color,
-        to,
-    };
-    if changes.is_empty() {
-        return out.finish();
+    let mut order: Vec<usize> = (0..patches.len()).collect();
+    crate::rewrite::sort_mostly_sorted(&mut order, |&i| {
+        crate::rewrite::order_key(&patches[i].range, i)
+    });
+    let mut s = Stream::new(to, old, old_name, new_name, context, color, None);
+    for i in order {
+        crate::rewrite::Emit::patch(&mut s, patches[i].range.clone(), &patches[i].text);
     }
-    out.text(format_args!("--- {old_name}"), "1");
-    out.text(format_args!("+++ {new_name}"), "1");
-    if n == 0 {
-        // An empty program: everything is added.
-        let new = &arena[changes[0].new.clone()];
-        out.text(format_args!("@@ -0,0 +1,{} @@", count_lines(new)), "36");
-        out.lines(b'+', new, "32");
-        return out.finish();
+    s.finish()
+}
+
+/// The patches of one changed run of old lines, gathered until no later patch joins it.
+struct Group {
+    /// First and last old line (0-based, inclusive) and their bytes.
+    lo: usize,
+    hi: usize,
+    bytes: Range<usize>,
+    /// (range on the old bytes, text in [`Stream::texts`]), in order.
+    patches: Vec<(Range<usize>, Range<usize>)>,
+}
+
+/// The hunk being written: its body waits (in a [`Spill`]) for the header's counts.
+struct Hunk {
+    /// First old line of the hunk (0-based).
+    first: usize,
+    /// Its first new line number (1-based, before clamping).
+    new_start: isize,
+    old_count: usize,
+    new_count: usize,
+    /// The last changed old line so far, and the byte where it ends.
+    last_hi: usize,
+    last_end: usize,
+}
+
+/// The unified diff written as the patches come, in the order the corrected program has
+/// them ([`crate::rewrite::Emit`]): lines are found with a forward cursor (no index of
+/// the file), a changed run of lines is closed when a patch beyond it comes, and a hunk
+/// is written when a change too far from it comes. A hunk's body waits for its header's
+/// counts in a buffer that spills into `scratch` once it is large, so a dense program's
+/// one giant hunk does not stay in memory. Write errors are kept and returned by
+/// [`Stream::finish`].
+pub struct Stream<'s, 'w> {
+    old: &'s [u8],
+    to: &'w mut dyn Write,
+    names: Option<(String, String)>,
+    context: usize,
+    color: Color,
+    /// The line the cursor is on: its number and bytes.
+    cur: (usize, Range<usize>),
+    group: Option<Group>,
+    texts: String,
+    /// The open group's new text (rebuilt when it closes; for an empty program, all of it).
+    new: Vec<u8>,
+    hunk: Option<Hunk>,
+    body: Spill,
+    /// New line number minus old line number after the changes so far.
+    shift: isize,
+    error: Option<std::io::Error>,
+}
+
+impl<'s, 'w> Stream<'s, 'w> {
+    /// A diff of `old` named `old_name` / `new_name`, into `to`; `scratch` holds a large
+    /// hunk (none: memory).
+    pub fn new(
+        to: &'w mut dyn Write,
+        old: &'s [u8],
+        old_name: &str,
+        new_name: &str,
+        context: usize,
+        color: Color,
+        scratch: Option<Box<dyn crate::io::spill::Scratch>>,
+    ) -> Stream<'s, 'w> {
+        let first_end = memchr::memchr(b'\n', old).map_or(old.len(), |i| i + 1);
+        Stream {
+            old,
+            to,
+            names: Some((old_name.to_string(), new_name.to_string())),
+            context,
+            color,
+            cur: (0, 0..first_end),
+            group: None,
+            texts: String::new(),
+            new: Vec::new(),
+            hunk: None,
+            body: Spill::new(scratch),
+            shift: 0,
+            error: None,
+        }
     }
-    let old_line = |i: usize| &old[starts[i]..end_of(i)];
-    let mut ci = 0;
-    let mut shift: isize = 0; // new line number minus old line number so far
-    while ci < changes.len() {
-        // One hunk: changes closer than 2 * context lines join.
-        let mut cj = ci;
-        while cj + 1 < changes.len() && changes[cj + 1].lo <= changes[cj].hi + 2 * context + 1 {
-            cj += 1;
+
+    /// The end of the line that starts at `start` (after its `\n`, or the end).
+    fn end_of_line(&self, start: usize) -> usize {
+        memchr::memchr(b'\n', &self.old[start..]).map_or(self.old.len(), |i| start + i + 1)
+    }
+
+    /// Moves the cursor forward to the line holding byte `at`: its number and bytes. A
+    /// line starts after a `\n` that is not the last byte.
+    fn locate(&mut self, at: usize) -> (usize, Range<usize>) {
+        while self.cur.1.end <= at && self.cur.1.end < self.old.len() {
+            let start = self.cur.1.end;
+            self.cur = (self.cur.0 + 1, start..self.end_of_line(start));
         }
-        let first = changes[ci].lo.saturating_sub(context);
-        let last = (changes[cj].hi + context).min(n - 1);
-        // The counts first, so the header is written before the lines.
-        let old_count = last + 1 - first;
-        let mut new_count = old_count;
-        for ch in &changes[ci..=cj] {
-            new_count = new_count + count_lines(&arena[ch.new.clone()]) - (ch.hi + 1 - ch.lo);
+        self.cur.clone()
+    }
+
+    fn add(&mut self, range: Range<usize>, text: &str) -> std::io::Result<()> {
+        if self.old.is_empty() {
+            // An empty program: everything is added, in one change.
+            self.new.extend_from_slice(text.as_bytes());
+            return Ok(());
         }
-        let new_start = first as isize + 1 + shift;
-        out.text(
+        // The old lines the patch touches: a replacement by its bytes, an insert at a
+        // line start to the line it follows (the first line for one at the very start).
+        let ((lo, a), (hi, b)) = if range.is_empty() {
+            let l = self.locate(range.start.saturating_sub(1));
+            (l.clone(), l)
+        } else {
+            let a = self.locate(range.start);
+            (a, self.locate(range.end - 1))
+        };
+        loop {
+            match &mut self.group {
+                Some(g) if lo <= g.hi => {
+                    if hi > g.hi {
+                        g.hi = hi;
+                        g.bytes.end = b.end;
+                    }
+                    let t = self.texts.len();
+                    self.texts.push_str(text);
+                    g.patches.push((range, t..self.texts.len()));
+                    return Ok(());
+                }
+                Some(_) => self.close_group()?,
+                None => {
+                    self.texts.clear();
+                    self.texts.push_str(text);
+                    self.group = Some(Group {
+                        lo,
+                        hi,
+                        bytes: a.start..b.end,
+                        patches: vec![(range, 0..self.texts.len())],
+                    });
+                    return Ok(());
+                }
+            }
+        }
+    }
+
+    /// Rebuilds the open group's new text; closes it, or (when the new text no longer
+    /// ends its last line: an insert whose line end is a lone CR, at the start of the
+    /// next line) takes the next old line into it and leaves it open.
+    fn close_group(&mut self) -> std::io::Result<()> {
+        let Some(mut g) = self.group.take() else {
+            return Ok(());
+        };
+        let old = self.old;
+        self.new.clear();
+        let mut at = g.bytes.start;
+        for (r, t) in &g.patches {
+            let s = r.start.clamp(at, old.len());
+            self.new.extend_from_slice(&old[at..s]);
+            self.new.extend_from_slice(self.texts[t.clone()].as_bytes());
+            at = r.end.max(s);
+        }
+        if at < g.bytes.end {
+            self.new.extend_from_slice(&old[at..g.bytes.end]);
+        }
+        if g.bytes.end < old.len() && !self.new.ends_with(b"\n") {
+            g.hi += 1;
+            g.bytes.end = self.end_of_line(g.bytes.end);
+            self.group = Some(g);
+            return Ok(());
+        }
+        if self.new[..] != old[g.bytes.clone()] {
+            self.change(g.lo, g.hi, g.bytes)?;
+        }
+        Ok(())
+    }
+
+    /// Unchanged lines from byte `from`, `count` of them at most and none past `until`;
+    /// returns where they end.
+    fn context_lines(&mut self, mut from: usize, count: usize, until: usize) -> usize {
+        for _ in 0..count {
+            if from >= until {
+                break;
+            }
+            let e = self.end_of_line(from);
+            line(self.body.buf(), self.color, b' ', &self.old[from..e], "");
+            if let Some(h) = &mut self.hunk {
+                h.old_count += 1;
+                h.new_count += 1;
+            }
+            from = e;
+        }
+        from
+    }
+
+    /// One changed run of old lines `lo..=hi` (their `bytes`), its new text in `new`.
+    fn change(&mut self, lo: usize, hi: usize, bytes: Range<usize>) -> std::io::Result<()> {
+        let reach = 2 * self.context + 1;
+        match &self.hunk {
+            Some(h) if lo <= h.last_hi + reach => {
+                // Changes closer than 2 * context lines join one hunk.
+                let (from, gap) = (h.last_end, lo - h.last_hi - 1);
+                self.context_lines(from, gap, bytes.start);
+            }
+            _ => {
+                self.close_hunk()?;
+                let first = lo.saturating_sub(self.context);
+                // The leading context: back from the change's first line.
+                let mut from = bytes.start;
+                for _ in first..lo {
+                    from = memchr::memrchr(b'\n', &self.old[..from - 1]).map_or(0, |i| i + 1);
+                }
+                self.hunk = Some(Hunk {
+                    first,
+                    new_start: first as isize + 1 + self.shift,
+                    old_count: 0,
+                    new_count: 0,
+                    last_hi: lo,
+                    last_end: bytes.start,
+                });
+                self.context_lines(from, lo - first, bytes.start);
+            }
+        }
+        let (old, color) = (self.old, self.color);
+        let new = &self.new[..];
+        let olds = hi + 1 - lo;
+        let news = count_lines(new);
+        self.shift += news as isize - olds as isize;
+        let o = &old[bytes.start..self.end_of_line(bytes.start).min(bytes.end)];
+        let single = olds == 1 && o.ends_with(b"\n");
+        let buf = self.body.buf();
+        if single && new.starts_with(o) {
+            // Lines inserted after an unchanged line show as additions only.
+            line(buf, color, b' ', o, "");
+            lines(buf, color, b'+', &new[o.len()..], "32");
+        } else if olds == 1 && new.ends_with(o) && ends_a_line(new, new.len() - o.len()) {
+            lines(buf, color, b'+', &new[..new.len() - o.len()], "32");
+            line(buf, color, b' ', o, "");
+        } else {
+            lines(buf, color, b'-', &old[bytes.clone()], "31");
+            lines(buf, color, b'+', new, "32");
+        }
+        if let Some(h) = &mut self.hunk {
+            h.old_count += olds;
+            h.new_count += news;
+            h.last_hi = hi;
+            h.last_end = bytes.end;
+        }
+        self.body.relieve()
+    }
+
+    /// Writes the hunk being gathered: its trailing context, the header, the body.
+    fn close_hunk(&mut self) -> std::io::Result<()> {
+        let Some(h) = &self.hunk else { return Ok(()) };
+        let from = h.last_end;
+        self.context_lines(from, self.context, self.old.len());
+        let Some(h) = self.hunk.take() else {
+            return Ok(());
+        };
+        let mut head = Vec::new();
+        if let Some((a, b)) = self.names.take() {
+            header(&mut head, self.color, format_args!("--- {a}"), "1");
+            header(&mut head, self.color, format_args!("+++ {b}"), "1");
+        }
+        header(
+            &mut head,
+            self.color,
             format_args!(
                 "@@ -{},{} +{},{} @@",
-                first + 1,
-                old_count,
-                new_start.max(1),
-                new_count
+                h.first + 1,
+                h.old_count,
+                h.new_start.max(1),
+                h.new_count
             ),
             "36",
         );
-        let mut li = first;
-        let mut c = ci;
-        while li <= last {
-            if c <= cj && changes[c].lo == li {
-                let ch = &changes[c];
-                let new = &arena[ch.new.clone()];
-                let olds = ch.hi + 1 - ch.lo;
-                let news = count_lines(new);
-                shift += news as isize - olds as isize;
-                let o = old_line(ch.lo);
-                let single = olds == 1 && o.ends_with(b"\n");
-                if single && new.starts_with(o) {
-                    // Lines inserted after an unchanged line show as additions only.
-                    out.line(b' ', o, "");
-                    out.lines(b'+', &new[o.len()..], "32");
-                } else if olds == 1 && new.ends_with(o) && ends_a_line(new, new.len() - o.len()) {
-                    out.lines(b'+', &new[..new.len() - o.len()], "32");
-                    out.line(b' ', o, "");
-                } else {
-                    for i in ch.lo..=ch.hi {
-                        out.line(b'-', old_line(i), "31");
-                    }
-                    out.lines(b'+', new, "32");
-                }
-                li = ch.hi + 1;
-                c += 1;
-            } else {
-                out.line(b' ', old_line(li), "");
-                li += 1;
-            }
-            out.spill()?;
-        }
-        ci = cj + 1;
+        self.to.write_all(&head)?;
+        self.body.drain_to(self.to)
     }
-    out.finish()
+
+    /// Writes what is left; returns the first write error.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        if self.old.is_empty() {
+            if !self.new.is_empty() {
+                let mut buf = Vec::new();
+                let (a, b) = self.names.take().unwrap_or_default();
+                header(&mut buf, self.color, format_args!("--- {a}"), "1");
+                header(&mut buf, self.color, format_args!("+++ {b}"), "1");
+                let n = count_lines(&self.new);
+                header(
+                    &mut buf,
+                    self.color,
+                    format_args!("@@ -0,0 +1,{n} @@"),
+                    "36",
+                );
+                lines(&mut buf, self.color, b'+', &self.new, "32");
+                self.to.write_all(&buf)?;
+            }
+            return self.to.flush();
+        }
+        while self.group.is_some() {
+            self.close_group()?;
+        }
+        self.close_hunk()?;
+        self.to.flush()
+    }
+}
+
+impl crate::rewrite::Emit for Stream<'_, '_> {
+    fn patch(&mut self, range: Range<usize>, text: &str) {
+        if self.error.is_none() {
+            if let Err(e) = self.add(range, text) {
+                self.error = Some(e);
+            }
+        }
+    }
 }
 
 /// Whether a line of `text` starts at `at` (the start, or right after a `\n`).
@@ -396,6 +506,33 @@ mod tests {
             .replace("\x1b[32m", "")
             .replace("\x1b[36m", "");
         assert_eq!(stripped, plain);
+    }
+
+    #[test]
+    fn a_hunk_spilled_into_a_scratch_file_is_the_hunk_kept_in_memory() {
+        // Every line changed: one hunk of 200,000 lines, past the spill limit.
+        let old: Vec<u8> = (0..200_000)
+            .flat_map(|i| format!("X{i}.000\n").into_bytes())
+            .collect();
+        let mut patches = Vec::new();
+        let mut at = 0;
+        for l in old.split_inclusive(|&b| b == b'\n') {
+            patches.push(Patch {
+                range: at + 1..at + l.len() - 1,
+                text: "7.5".into(),
+            });
+            at += l.len();
+        }
+        let want = unified(&old, &patches, "a", "b", 3, Color::Never);
+        let mut got = Vec::new();
+        let scratch = crate::io::spill::scratch_file().unwrap();
+        let mut s = Stream::new(&mut got, &old, "a", "b", 3, Color::Never, Some(scratch));
+        for p in &patches {
+            crate::rewrite::Emit::patch(&mut s, p.range.clone(), &p.text);
+        }
+        s.finish().unwrap();
+        assert!(want.len() > 2 * crate::io::spill::Spill::LIMIT);
+        assert_eq!(got, want);
     }
 
     #[test]

@@ -32,8 +32,8 @@ use crate::syntax::{Diagnostic, TokenKind};
 use explicit::OpenBuf;
 use format::Style;
 pub(crate) use patch::sort_mostly_sorted;
-pub(crate) use patch::Pending;
 pub use patch::{apply, Emit, OverlapError, Patch};
+pub(crate) use patch::{order_key, Pending};
 use std::ops::Range;
 
 /// Where a hole should be drilled: absolute, in the program's units at the hole.
