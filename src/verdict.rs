@@ -345,17 +345,13 @@ fn axis_check(
 /// The job line of the verdict: flagged holes, holes over the limit, milling left
 /// uncorrected, assumed units.
 fn job_check(sidecar: &Sidecar, c: &Corrected) -> Check {
-    let holes = &c.holes;
-    let flagged = holes.iter().filter(|h| !h.flags.is_empty()).count();
-    let extrapolated = holes.iter().filter(|h| h.extrapolated).count();
-    let clamped = holes.iter().filter(|h| h.clamped).count();
-    let su = sidecar.units;
-    let over_limit = sidecar.limits.max_correction.map_or(0, |limit| {
-        holes
-            .iter()
-            .filter(|h| h.magnitude * h.hole.units.factor_to(su) > limit)
-            .count()
-    });
+    let t = &c.tally;
+    let (flagged, extrapolated, clamped) = (t.flagged, t.extrapolated, t.clamped);
+    let over_limit = if sidecar.limits.max_correction.is_some() {
+        t.over_limit
+    } else {
+        0
+    };
     let mut issues = Vec::new();
     if flagged > 0 {
         issues.push(format!(
@@ -377,7 +373,7 @@ fn job_check(sidecar: &Sidecar, c: &Corrected) -> Check {
             level: Level::Ok,
             reason: format!(
                 "{} hole(s), none flagged, extrapolated or clamped, none over the limit",
-                holes.len()
+                t.holes
             ),
         }
     } else {

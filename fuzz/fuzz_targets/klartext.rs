@@ -4,7 +4,7 @@
 //! that `correct` itself has read back (a failed read-back, `Unverified`, is a finding);
 //! that output re-parses without errors to as many holes.
 #![no_main]
-use holecomp::correct::{correct_with, FrontEnd, Models, Refusal};
+use holecomp::correct::{FrontEnd, Job, Models, Refusal};
 use holecomp::heidenhain::{self, lex, PointTable, Program};
 use libfuzzer_sys::fuzz_target;
 use std::sync::OnceLock;
@@ -50,7 +50,12 @@ fuzz_target!(|data: &[u8]| {
         Box::new(PointTable::default()),
     ];
     for fe in &fronts {
-        match correct_with(data, &s.dialect, fe.as_ref(), &s.side, &s.models, true) {
+        let job = Job {
+            front: Some(fe.as_ref()),
+            force: true,
+            ..Job::new(&s.dialect, &s.side, &s.models)
+        };
+        match job.in_memory(data) {
             Ok(c) => {
                 let (holes, diags) = fe.holes(&c.output);
                 assert!(!diags

@@ -4,9 +4,9 @@ use super::{
     dialect_for, print_diagnostics, read_program, to_stderr, to_stdout, ColorWhen, CorrectArgs,
     Failure,
 };
-use holecomp::correct::{self as job, Models, Refusal};
-use holecomp::io::staged::identity;
-use holecomp::io::Staged;
+use holecomp::correct::{self as job, DiffSink, Job, Models, Output, Refusal, Sinks};
+use holecomp::io::staged::{identity, staged_error};
+use holecomp::io::{Stage, Staged};
 use holecomp::report::{diff::Color, Report};
 use holecomp::sidecar;
 use std::io::IsTerminal;
@@ -119,14 +119,15 @@ fn inode(path: &Path) -> Option<(u64, u64)> {
     }
 }
 
-/// Everything `correct` computes before writing.
+/// Everything `correct` computes before writing: the outputs are staged (written into
+/// temporary files beside their targets), [`write`] commits them.
 pub struct Planned {
-    /// (path, bytes) of the corrected program, or `None` for standard output.
+    /// The corrected program's path, or `None` for standard output.
     pub output: Option<PathBuf>,
-    /// The corrected program.
+    /// The corrected program for standard output (`-o -`); empty otherwise.
     pub program: Vec<u8>,
-    /// (path, bytes) of each report.
-    pub reports: Vec<(PathBuf, Vec<u8>)>,
+    /// The staged files, until [`write`] commits them.
+    staged: std::cell::Cell<Option<Staged>>,
     /// The summary line(s) for standard error.
     pub summary: String,
     /// A short JSON value for batch mode.
@@ -135,10 +136,39 @@ pub struct Planned {
     pub diff: Option<Vec<u8>>,
 }
 
-/// Reads, fits, corrects and renders; writes nothing. The diagnostics of a refused
-/// program are printed to standard error.
+/// Whether a report is a `.diff` (written during the correction, like the program).
+fn is_diff(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("diff") || e.eq_ignore_ascii_case("patch"))
+}
+
+/// Reads, fits, corrects into staging files and renders; commits nothing. The
+/// diagnostics of a refused program are printed to standard error.
 pub fn plan(args: &CorrectArgs, out_dir: Option<&Path>) -> Result<Planned, Failure> {
     plan_with(args, out_dir, false)
+}
+
+/// The colour of `--print-diff`.
+fn print_color(args: &CorrectArgs) -> Color {
+    match args.color {
+        ColorWhen::Always => Color::Always,
+        ColorWhen::Never => Color::Never,
+        ColorWhen::Auto if no_color() => Color::Never,
+        ColorWhen::Auto if std::io::stdout().is_terminal() => Color::Always,
+        ColorWhen::Auto => Color::Never,
+    }
+}
+
+/// A scratch file for the job (a large hunk, the read-back's list), with a sentence
+/// for its failure.
+fn scratch() -> std::io::Result<Box<dyn holecomp::io::spill::Scratch>> {
+    holecomp::io::spill::scratch_file().map_err(|e| {
+        std::io::Error::other(format!(
+            "cannot make a temporary file for the job: {} (nothing was written)",
+            holecomp::io::reason(&e)
+        ))
+    })
 }
 
 /// [`plan`], but with `capture` the diagnostics of a refused program are appended to
@@ -193,45 +223,60 @@ pub fn plan_with(
     }
     Inputs::of(inputs).refuse(path, &targets)?;
     let models = Models::fit(&side)?;
-    let result = if holecomp::heidenhain::is_klartext(&d) {
-        let front = super::klartext_front(path, &src, &d);
-        job::correct_with(&src, &d, front.as_ref(), &side, &models, args.force)
-    } else {
-        job::correct(&src, &d, &side, &models, args.force)
-    };
-    let corrected = match result {
-        Ok(c) => c,
-        Err(Refusal::Program(diags)) => {
-            let mut msg = format!(
-                "{}: the program was refused; nothing was written",
-                path.display()
-            );
-            if capture {
-                msg.push('\n');
-                msg.push_str(&holecomp::syntax::diagnostic::render_all(
-                    &path.display().to_string(),
-                    &src,
-                    &diags,
-                    50,
-                ));
-            } else {
-                print_diagnostics(path, &src, &diags);
-            }
-            return Err(Failure(msg));
-        }
-        Err(e) => {
-            return Err(Failure(format!(
-                "{}: {e}\nnothing was written",
-                path.display()
-            )))
-        }
-    };
     let out_name = output
         .as_ref()
         .map_or("-".to_string(), |p| p.display().to_string());
     let out_words = output
         .as_ref()
         .map_or("standard output".to_string(), |p| p.display().to_string());
+    // The corrected program and every `.diff` are written during the walk, into their
+    // staging files; the reports that list holes need the holes kept.
+    let mut staged = Staged::new();
+    let mut out_stage = output.as_deref().map(|o| staged.open(o)).transpose()?;
+    let mut diff_stages: Vec<Stage> = Vec::new();
+    for r in args.report.iter().filter(|r| is_diff(r)) {
+        diff_stages.push(staged.open(r)?);
+    }
+    let mut stdout_program = Vec::new();
+    let mut print = args.print_diff.then(Vec::new);
+    let klartext =
+        holecomp::heidenhain::is_klartext(&d).then(|| super::klartext_front(path, &src, &d));
+    let job = Job {
+        front: klartext.as_deref(),
+        force: args.force,
+        records: args.report.iter().any(|r| !is_diff(r)),
+        ..Job::new(&d, &side, &models)
+    };
+    let (a, b) = (format!("a/{}", path.display()), format!("b/{out_name}"));
+    let mut diffs: Vec<DiffSink<'_>> = diff_stages
+        .iter_mut()
+        .map(|s| DiffSink {
+            to: s,
+            old_name: a.clone(),
+            new_name: b.clone(),
+            color: Color::Never,
+        })
+        .collect();
+    if let Some(p) = print.as_mut() {
+        diffs.push(DiffSink {
+            to: p,
+            old_name: a.clone(),
+            new_name: b.clone(),
+            color: print_color(args),
+        });
+    }
+    let mut make_scratch = scratch;
+    let sinks = Sinks {
+        output: match out_stage.as_mut() {
+            Some(s) => s as &mut dyn Output,
+            None => &mut stdout_program,
+        },
+        diffs,
+        scratch: Some(&mut make_scratch),
+    };
+    let corrected = job
+        .run(&src, sinks)
+        .map_err(|e| refused(path, &src, e, capture))?;
     let report = Report {
         program: path.display().to_string(),
         output: out_name.clone(),
@@ -243,14 +288,77 @@ pub fn plan_with(
     };
     let verdict = report.verdict();
     deny(args, path, &verdict)?;
-    let mut reports = Vec::new();
+    // Every output is staged in the order it was named: the program, then the reports.
+    if let Some(s) = out_stage {
+        staged.finish(s)?;
+    }
+    let mut diff_stages = diff_stages.into_iter();
     for r in &args.report {
-        reports.push((r.clone(), report.render_for(r, Color::Never)?));
+        if !is_diff(r) {
+            staged.add(r, &report.render_for(r, Color::Never)?)?;
+        } else if let Some(s) = diff_stages.next() {
+            staged.finish(s)?;
+        }
     }
     let s = report.summary();
     let warnings = report.warnings();
-    let summary = summary_text(path, &report, &s, &verdict, &warnings, &reports, &out_words);
-    let json = serde_json::json!({
+    let summary = summary_text(
+        path,
+        &report,
+        &s,
+        &verdict,
+        &warnings,
+        &args.report,
+        &out_words,
+    );
+    let json = summary_json(path, &out_name, &s, &verdict, &args.report, &warnings);
+    Ok(Planned {
+        output,
+        program: stdout_program,
+        staged: std::cell::Cell::new(Some(staged)),
+        summary,
+        json,
+        diff: print,
+    })
+}
+
+/// The failure of a refused job. A refused program's diagnostics are printed, or with
+/// `capture` appended to the message; a staging file's write error is its own message.
+fn refused(path: &Path, src: &[u8], e: Refusal, capture: bool) -> Failure {
+    match e {
+        Refusal::Program(diags) => {
+            let mut msg = format!(
+                "{}: the program was refused; nothing was written",
+                path.display()
+            );
+            if capture {
+                msg.push('\n');
+                msg.push_str(&holecomp::syntax::diagnostic::render_all(
+                    &path.display().to_string(),
+                    src,
+                    &diags,
+                    50,
+                ));
+            } else {
+                print_diagnostics(path, src, &diags);
+            }
+            Failure(msg)
+        }
+        Refusal::Sink(e) if staged_error(&e).is_some() => Failure(e.to_string()),
+        e => Failure(format!("{}: {e}\nnothing was written", path.display())),
+    }
+}
+
+/// The short JSON value of a job for batch mode.
+fn summary_json(
+    path: &Path,
+    out_name: &str,
+    s: &holecomp::report::Summary,
+    verdict: &holecomp::verdict::Verdict,
+    reports: &[PathBuf],
+    warnings: &[String],
+) -> serde_json::Value {
+    serde_json::json!({
         "program": path.display().to_string(),
         "status": "ok",
         "output": out_name,
@@ -261,26 +369,8 @@ pub fn plan_with(
         "flagged": s.flagged,
         "units": s.units,
         "verdict": verdict.level,
-        "reports": reports.iter().map(|(r, _)| r.display().to_string()).collect::<Vec<_>>(),
+        "reports": reports.iter().map(|r| r.display().to_string()).collect::<Vec<_>>(),
         "warnings": warnings,
-    });
-    let diff = args.print_diff.then(|| {
-        let color = match args.color {
-            ColorWhen::Always => Color::Always,
-            ColorWhen::Never => Color::Never,
-            ColorWhen::Auto if no_color() => Color::Never,
-            ColorWhen::Auto if std::io::stdout().is_terminal() => Color::Always,
-            ColorWhen::Auto => Color::Never,
-        };
-        report.diff_bytes(color)
-    });
-    Ok(Planned {
-        output,
-        program: corrected.output,
-        reports,
-        summary,
-        json,
-        diff,
     })
 }
 
@@ -319,7 +409,7 @@ fn summary_text(
     s: &holecomp::report::Summary,
     verdict: &holecomp::verdict::Verdict,
     warnings: &[String],
-    reports: &[(PathBuf, Vec<u8>)],
+    reports: &[PathBuf],
     out_words: &str,
 ) -> String {
     let mut summary = format!(
@@ -350,23 +440,18 @@ fn summary_text(
         ));
     }
     summary.push_str(&format!("  wrote {out_words}"));
-    for (r, _) in reports {
+    for r in reports {
         summary.push_str(&format!(", {}", r.display()));
     }
     summary.push('\n');
     summary
 }
 
-/// Writes a plan atomically.
+/// Commits a plan's staged files atomically, then writes what goes to standard output.
 pub fn write(p: &Planned) -> Result<(), Failure> {
-    let mut staged = Staged::new();
-    if let Some(o) = &p.output {
-        staged.add(o, &p.program)?;
+    if let Some(staged) = p.staged.take() {
+        staged.commit()?;
     }
-    for (path, bytes) in &p.reports {
-        staged.add(path, bytes)?;
-    }
-    staged.commit()?;
     if p.output.is_none() {
         to_stdout(&p.program, "the corrected program")?;
     }

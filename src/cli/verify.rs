@@ -183,7 +183,12 @@ pub fn run(args: &VerifyArgs) -> Result<i32, Failure> {
     let again = if holecomp::heidenhain::is_klartext(&d) {
         // A Klartext program with the point tables beside it, or a point table.
         let front = super::klartext_front(&original, &src, &d);
-        job::correct_with(&src, &d, front.as_ref(), &side, &models, true)
+        job::Job {
+            front: Some(front.as_ref()),
+            force: true,
+            ..job::Job::new(&d, &side, &models)
+        }
+        .in_memory(&src)
     } else {
         job::correct(&src, &d, &side, &models, true)
     }

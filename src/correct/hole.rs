@@ -1,7 +1,9 @@
 //! One hole's correction: the fitted models evaluated at the programmed position, the
 //! parts and the total in program units, and why a hole is refused.
 
-use super::{HoleCorrection, Models};
+use super::expect::{Expect, Expectations};
+use super::tally::{Seen, Tally};
+use super::{uncertainty_flag, HoleCorrection, Models};
 use crate::dialect::Dialect;
 use crate::interp::{CycleId, DrillPoint};
 use crate::model::axis::AxisFlag;
@@ -12,36 +14,55 @@ use crate::sidecar::Sidecar;
 use crate::units::Units;
 use std::sync::Arc;
 
-/// Evaluates the models per hole and keeps every hole's correction (and every refusal).
+/// Evaluates the models per hole: counts it in the tally, keeps what the read-back
+/// expects of it, and (when the reports list holes) its whole correction; keeps every
+/// refusal.
 pub(super) struct Evaluator<'a> {
     d: &'a Dialect,
     models: &'a Models,
     /// The sidecar's units.
     su: Units,
+    /// `[limits] max_correction` and `max_uncertainty`.
+    max_correction: Option<f64>,
+    max_uncertainty: Option<f64>,
     /// The work offset of the axis model (machine = program + offset).
     offset: Vec3,
     /// The few cycles' names, made once and shared by their holes.
     names: Vec<(CycleId, Arc<str>)>,
-    /// Every hole's correction, in program order.
-    pub(super) holes: Vec<HoleCorrection>,
+    /// Every hole's correction, in program order, when they are kept.
+    pub(super) holes: Option<Vec<HoleCorrection>>,
     /// The holes a model refuses, one message each.
     pub(super) refused: Vec<String>,
+    /// The job's figures.
+    pub(super) tally: Tally,
+    /// What the read-back must find, per hole.
+    pub(super) expect: Expectations,
 }
 
 impl<'a> Evaluator<'a> {
-    pub(super) fn new(d: &'a Dialect, sidecar: &Sidecar, models: &'a Models) -> Evaluator<'a> {
+    pub(super) fn new(
+        d: &'a Dialect,
+        sidecar: &Sidecar,
+        models: &'a Models,
+        records: bool,
+        expect: Expectations,
+    ) -> Evaluator<'a> {
         Evaluator {
             d,
             models,
             su: sidecar.units,
+            max_correction: sidecar.limits.max_correction,
+            max_uncertainty: sidecar.limits.max_uncertainty,
             offset: sidecar
                 .axis
                 .as_ref()
                 .map(|a| a.work_offset)
                 .unwrap_or_else(Vec3::zeros),
             names: Vec::new(),
-            holes: Vec::new(),
+            holes: records.then(Vec::new),
             refused: Vec::new(),
+            tally: Tally::default(),
+            expect,
         }
     }
 
@@ -128,26 +149,45 @@ impl<'a> Evaluator<'a> {
         } else {
             target.r
         };
-        let cycle = self.cycle_name(h.cycle);
-        self.holes.push(HoleCorrection {
-            hole: h.clone(),
-            cycle,
-            ds: v3(ds * to_prog),
-            dg: v3(dg * to_prog),
-            axis: v3(axis * to_prog),
-            total: v3(total),
-            magnitude: total.norm(),
-            corrected: [target.x, target.y, target.z, dr],
-            flags,
-            written: [target.x, target.y, target.z, dr],
-            moved: false,
+        let magnitude = total.norm();
+        let sigma = sd.norm() * to_prog;
+        if let Some(limit) = self.max_uncertainty {
+            flags.extend(uncertainty_flag(sigma * to_side, limit, su));
+        }
+        let corrected = [target.x, target.y, target.z, dr];
+        let seen = Seen {
+            magnitude,
+            sigma,
+            flagged: !flags.is_empty(),
             extrapolated,
             clamped,
-            field: v3(wp_field * to_prog),
-            sd: v3(sd * to_prog),
-            sigma: sd.norm() * to_prog,
-            axis_field: v3(axis_field * to_prog),
-        });
+        };
+        self.tally.add(h, seen, su, self.max_correction);
+        self.expect.push(&Expect::of(h, corrected));
+        if self.holes.is_some() {
+            let cycle = self.cycle_name(h.cycle);
+            self.holes
+                .get_or_insert_with(Vec::new)
+                .push(HoleCorrection {
+                    hole: h.clone(),
+                    cycle,
+                    ds: v3(ds * to_prog),
+                    dg: v3(dg * to_prog),
+                    axis: v3(axis * to_prog),
+                    total: v3(total),
+                    magnitude,
+                    corrected,
+                    flags,
+                    written: corrected,
+                    moved: false,
+                    extrapolated,
+                    clamped,
+                    field: v3(wp_field * to_prog),
+                    sd: v3(sd * to_prog),
+                    sigma,
+                    axis_field: v3(axis_field * to_prog),
+                });
+        }
         target
     }
 }

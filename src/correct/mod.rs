@@ -8,18 +8,23 @@
 //! refused ([`Refusal::NoModel`]): its output would be the input under a corrected name.
 //! Nothing here touches the file system.
 
+mod expect;
 mod hole;
+mod job;
 mod models;
 mod readback;
 mod stamp;
+mod tally;
 
+pub use job::{DiffSink, Job, Output, Sinks, Tamper};
 pub use models::{axis_options, ModelError, Models};
 pub use readback::{verify, verify_with};
 pub use stamp::{find_stamp, stamp_line, stamp_offset, Stamp, FINGERPRINT_DIGITS};
+pub use tally::Tally;
 
 use crate::dialect::Dialect;
 use crate::interp::DrillPoint;
-use crate::rewrite::{self, Patch, Target};
+use crate::rewrite::{self, Emit, Patch, Target};
 use crate::sidecar::{InputFile, Sidecar};
 use crate::syntax::{Diagnostic, Severity};
 use crate::units::Units;
@@ -74,12 +79,16 @@ pub struct HoleCorrection {
 
 /// What a correction produced.
 pub struct Corrected {
-    /// The corrected program.
+    /// The corrected program ([`Job::in_memory`]; empty when it went to a sink).
     pub output: Vec<u8>,
-    /// The patches it was made of (the stamp included).
+    /// The patches it was made of (the stamp included), in the order of the program;
+    /// empty unless the job keeps records ([`Job::records`]).
     pub patches: Vec<Patch>,
-    /// Every hole and its correction, in program order.
+    /// Every hole and its correction, in program order; empty unless the job keeps
+    /// records.
     pub holes: Vec<HoleCorrection>,
+    /// The job's figures (kept whether or not the holes are).
+    pub tally: Tally,
     /// Warnings from the interpreter and the rewriter.
     pub warnings: Vec<Diagnostic>,
     /// sha256 of the program as read (the input bytes, before any correction).
@@ -122,6 +131,9 @@ pub enum Refusal {
     /// holecomp, caught before anything is written.
     #[error("internal error, please report it: the corrected program does not drill what the correction computed ({0}); nothing was written")]
     Unverified(String),
+    /// A sink could not be written (a full disk): the caller drops what was written.
+    #[error("{0}")]
+    Sink(std::io::Error),
     /// Corrections over `[limits] max_correction` (or its default).
     #[error("{count} hole(s) would move more than {setting}; the largest:\n{worst}\ncheck the measurements, or set [limits] max_correction higher if the part really is that far off{hint}")]
     Limit {
@@ -138,6 +150,13 @@ pub enum Refusal {
         /// Empty, or a new line and [`Sidecar::positions_hint`].
         hint: String,
     },
+}
+
+impl Refusal {
+    /// A sink's write error.
+    pub(crate) fn from_io(e: std::io::Error) -> Refusal {
+        Refusal::Sink(e)
+    }
 }
 
 /// The sidecar `correct` reads by default: `<PROGRAM without extension>.holecomp.toml`.
@@ -190,6 +209,18 @@ pub trait FrontEnd {
         src: &[u8],
         target: &mut dyn FnMut(&DrillPoint) -> Target,
     ) -> rewrite::Rewrite;
+    /// [`FrontEnd::rewrite`], handing the patches to `to` in order during the walk
+    /// instead of returning them ([`rewrite::rewrite_into`]); `None` (without calling
+    /// `target`) when this front end collects its patches: the job then calls
+    /// `rewrite`. A front end that streams takes the default [`FrontEnd::stamp`].
+    fn rewrite_into(
+        &self,
+        _src: &[u8],
+        _target: &mut dyn FnMut(&DrillPoint) -> Target,
+        _to: &mut dyn Emit,
+    ) -> Option<rewrite::Rewrite> {
+        None
+    }
     /// The holes `rewrite` moves (in the same order), and the diagnostics.
     fn holes(&self, src: &[u8]) -> (Vec<DrillPoint>, Vec<Diagnostic>);
     /// Where the stamp goes; `None`: the format has no comments, no stamp.
@@ -224,6 +255,15 @@ impl FrontEnd for WordAddress<'_> {
         rewrite::rewrite(src, self.0, target)
     }
 
+    fn rewrite_into(
+        &self,
+        src: &[u8],
+        target: &mut dyn FnMut(&DrillPoint) -> Target,
+        to: &mut dyn Emit,
+    ) -> Option<rewrite::Rewrite> {
+        Some(rewrite::rewrite_into(src, self.0, target, to))
+    }
+
     fn holes(&self, src: &[u8]) -> (Vec<DrillPoint>, Vec<Diagnostic>) {
         let (h, out) = crate::interp::holes(src, self.0);
         (h, out.diagnostics)
@@ -256,8 +296,10 @@ pub fn uncertainty_flag(sigma: f64, limit: f64, units: Units) -> Option<String> 
     })
 }
 
-/// Corrects `src` with the fitted `models`. `sidecar` gives units, limits and the work
-/// offset. Refuses, writing nothing, on any program error, model refusal or limit.
+/// Corrects `src` with the fitted `models`, in memory, keeping every hole's correction
+/// and the patch list: [`Job::in_memory`] of [`Job::new`]. `sidecar` gives units, limits
+/// and the work offset. Refuses on any program error, model refusal or limit. For
+/// another front end, a test hook or sinks that stream, build a [`Job`].
 pub fn correct(
     src: &[u8],
     d: &Dialect,
@@ -265,182 +307,9 @@ pub fn correct(
     models: &Models,
     force: bool,
 ) -> Result<Corrected, Refusal> {
-    correct_tampered(src, d, sidecar, models, force, &|_| {})
-}
-
-/// [`correct`] through any [`FrontEnd`] (`d` gives the comment syntax, resolution and
-/// cycle names).
-pub fn correct_with(
-    src: &[u8],
-    d: &Dialect,
-    front: &dyn FrontEnd,
-    sidecar: &Sidecar,
-    models: &Models,
-    force: bool,
-) -> Result<Corrected, Refusal> {
-    correct_with_tampered(src, d, front, sidecar, models, force, &|_| {})
-}
-
-/// A test hook: [`correct`], with `tamper` applied to the rewriter's patch list before
-/// the program is built from it, so a test can make the rewriter write a wrong number
-/// and see the read-back ([`verify`]) refuse it.
-#[doc(hidden)]
-pub fn correct_tampered(
-    src: &[u8],
-    d: &Dialect,
-    sidecar: &Sidecar,
-    models: &Models,
-    force: bool,
-    tamper: &dyn Fn(&mut Vec<Patch>),
-) -> Result<Corrected, Refusal> {
-    if crate::heidenhain::is_klartext(d) {
-        // Without the caller's files: a program's point tables are not available (its
-        // `SEL PATTERN` is refused); use `correct_with` and `heidenhain::Program` for them.
-        let front = crate::heidenhain::front_for_bytes(src);
-        return correct_with_tampered(src, d, front.as_ref(), sidecar, models, force, tamper);
+    Job {
+        force,
+        ..Job::new(d, sidecar, models)
     }
-    correct_with_tampered(src, d, &WordAddress(d), sidecar, models, force, tamper)
-}
-
-/// [`correct_tampered`] through any [`FrontEnd`].
-#[doc(hidden)]
-pub fn correct_with_tampered(
-    src: &[u8],
-    d: &Dialect,
-    front: &dyn FrontEnd,
-    sidecar: &Sidecar,
-    models: &Models,
-    force: bool,
-    tamper: &dyn Fn(&mut Vec<Patch>),
-) -> Result<Corrected, Refusal> {
-    if !models.any() {
-        return Err(Refusal::NoModel(sidecar.path.display().to_string()));
-    }
-    if !force {
-        if let Some(line) = find_stamp(src) {
-            return Err(Refusal::Stamped(line));
-        }
-    }
-    let mut eval = hole::Evaluator::new(d, sidecar, models);
-    let rw = front.rewrite(src, &mut |h| eval.target(h));
-    let (mut holes, refused) = (eval.holes, eval.refused);
-    if rw.has_errors() {
-        return Err(Refusal::Program(rw.diagnostics));
-    }
-    if !refused.is_empty() {
-        let hint = sidecar
-            .positions_hint()
-            .map_or(String::new(), |h| format!("\n{h}"));
-        return Err(Refusal::Holes(refused, hint));
-    }
-    limits(&mut holes, sidecar)?;
-    let program_sha256 = sha256(src);
-    let sidecar_sha256 = sha256(&sidecar.bytes);
-    let stamp = Stamp::new(&program_sha256, &sidecar.inputs);
-    let rw_holes = rw.holes;
-    let mut patches = rw.patches;
-    // A program without holes has nothing to correct: it comes out byte-identical, without
-    // a stamp (correcting it again changes nothing either).
-    if models.any() && rw_holes > 0 {
-        let nl = rewrite::first_newline(src);
-        // Without --force a stamped program was refused above: only a forced run looks.
-        let at = match force.then(|| stamp::stamp_range(src)).flatten() {
-            Some(mut r) => {
-                // Re-stamp: replace the old stamp line, from the comment that holds the
-                // stamp: a block number before it stays.
-                let text = &src[r.clone()];
-                if let Some(h) = memchr::memmem::find(text, b"holecomp ") {
-                    if let Some(o) = text[..h].iter().rposition(|b| *b == b'(' || *b == b';') {
-                        r.start += o;
-                    }
-                }
-                patches.push(Patch {
-                    range: r,
-                    text: stamp_line(d, &stamp, ""),
-                });
-                None
-            }
-            None => front.stamp_offset(src),
-        };
-        if let Some(at) = at {
-            let mut line = stamp_line(d, &stamp, &nl);
-            if at == src.len() && !src.is_empty() && !src.ends_with(b"\n") && !src.ends_with(b"\r")
-            {
-                line = format!("{nl}{}", line.trim_end());
-            }
-            front.stamp(src, at, line, &mut patches);
-        }
-    } else {
-        patches.clear();
-    }
-    tamper(&mut patches);
-    let output = rewrite::apply(src, &patches)?;
-    verify_with(&output, d, front, &mut holes)?;
-    let (milling, units_source) = (rw.milling, rw.units_source);
-    let warnings = rw
-        .diagnostics
-        .into_iter()
-        .filter(|d| d.severity == Severity::Warning)
-        .collect();
-    Ok(Corrected {
-        output,
-        patches,
-        holes,
-        warnings,
-        program_sha256,
-        sidecar_sha256,
-        measurements_sha256: stamp.measurements_sha256,
-        inputs: sidecar.inputs.clone(),
-        milling,
-        units_source,
-    })
-}
-
-/// `[limits]`: refuses corrections over `max_correction`, naming the worst; flags holes
-/// whose 2σ is over `max_uncertainty`.
-fn limits(holes: &mut [HoleCorrection], sidecar: &Sidecar) -> Result<(), Refusal> {
-    let su = sidecar.units;
-    if let Some(limit) = sidecar.limits.max_correction {
-        let mut over: Vec<&HoleCorrection> = holes
-            .iter()
-            .filter(|h| h.magnitude * h.hole.units.factor_to(su) > limit)
-            .collect();
-        if !over.is_empty() {
-            over.sort_by(|a, b| b.magnitude.total_cmp(&a.magnitude));
-            let worst = over
-                .iter()
-                .take(5)
-                .map(|h| {
-                    format!(
-                        "  hole {} (line {}) at X{:.3} Y{:.3}: {:.3} {}",
-                        h.hole.index,
-                        h.hole.line,
-                        h.hole.x,
-                        h.hole.y,
-                        h.magnitude * h.hole.units.factor_to(su),
-                        su
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("\n");
-            return Err(Refusal::Limit {
-                count: over.len(),
-                limit,
-                units: su,
-                setting: sidecar.limits.describe(su),
-                worst,
-                hint: sidecar
-                    .positions_hint()
-                    .map_or(String::new(), |h| format!("\n{h}")),
-            });
-        }
-    }
-    if let Some(limit) = sidecar.limits.max_uncertainty {
-        for h in holes.iter_mut() {
-            if let Some(flag) = uncertainty_flag(h.sigma * h.hole.units.factor_to(su), limit, su) {
-                h.flags.push(flag);
-            }
-        }
-    }
-    Ok(())
+    .in_memory(src)
 }

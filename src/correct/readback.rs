@@ -1,6 +1,7 @@
 //! The read-back: the corrected program is walked again by the interpreter, and every
 //! hole it drills is compared with the corrected hole it must be.
 
+use super::expect::{Expect, Expectations};
 use super::{FrontEnd, HoleCorrection, Refusal, WordAddress};
 use crate::dialect::Dialect;
 use crate::interp::DrillPoint;
@@ -16,26 +17,63 @@ pub fn verify(output: &[u8], d: &Dialect, holes: &mut [HoleCorrection]) -> Resul
     verify_with(output, d, &WordAddress(d), holes)
 }
 
-/// [`verify`] through any [`FrontEnd`]. The corrected program is walked once and each
-/// hole compared as it is found; nothing per hole is kept but what `holes` records.
+/// [`verify`] through any [`FrontEnd`].
 pub fn verify_with(
     output: &[u8],
     d: &Dialect,
     front: &dyn FrontEnd,
     holes: &mut [HoleCorrection],
 ) -> Result<(), Refusal> {
-    let mut found = 0usize;
+    let mut expect = Expectations::new(None);
+    for h in holes.iter() {
+        expect.push(&Expect::of(&h.hole, h.corrected));
+    }
+    read_back(output, d, front, &mut expect, Some(holes)).map(|_| ())
+}
+
+/// The read-back of the job: the corrected program is walked once and each hole it
+/// drills compared, as it is found, with the next of `expect`; `holes` (when kept) get
+/// what was written and whether it moved. Returns how many holes moved.
+pub(super) fn read_back(
+    output: &[u8],
+    d: &Dialect,
+    front: &dyn FrontEnd,
+    expect: &mut Expectations,
+    mut holes: Option<&mut [HoleCorrection]>,
+) -> Result<usize, Refusal> {
+    let want = expect.len();
+    let mut next = expect.reader().map_err(Refusal::from_io)?;
+    let (mut found, mut moved) = (0usize, 0usize);
     let mut wrong: Option<String> = None;
+    let mut failed: Option<std::io::Error> = None;
     let diagnostics = front.walk_holes(output, &mut |a| {
         let k = found;
         found += 1;
-        if wrong.is_some() {
+        if wrong.is_some() || failed.is_some() {
             return;
         }
-        if let Some(h) = holes.get_mut(k) {
-            wrong = compare(h, a, d);
+        let e = match next.next() {
+            Ok(Some(e)) => e,
+            Ok(None) => return,
+            Err(err) => {
+                failed = Some(err);
+                return;
+            }
+        };
+        match compare(&e, a, d) {
+            Ok((written, m)) => {
+                moved += usize::from(m);
+                if let Some(h) = holes.as_deref_mut().and_then(|h| h.get_mut(k)) {
+                    h.written = written;
+                    h.moved = m;
+                }
+            }
+            Err(why) => wrong = Some(why),
         }
     });
+    if let Some(err) = failed {
+        return Err(Refusal::from_io(err));
+    }
     if let Some(e) = diagnostics.iter().find(|g| g.severity == Severity::Error) {
         let (line, col) = LineIndex::new(output).line_col(e.range.start);
         return Err(Refusal::Unverified(format!(
@@ -43,41 +81,37 @@ pub fn verify_with(
             e.message
         )));
     }
-    if found != holes.len() {
+    if found != want {
         return Err(Refusal::Unverified(format!(
-            "it drills {} hole(s) instead of {}",
-            found,
-            holes.len()
+            "it drills {found} hole(s) instead of {want}"
         )));
     }
     match wrong {
         Some(why) => Err(Refusal::Unverified(why)),
-        None => Ok(()),
+        None => Ok(moved),
     }
 }
 
-/// Compares the hole the corrected program drills (`a`) with its correction `h`: `None`
-/// when it is within half a unit on every compared axis (and `h` then records what was
-/// written and whether it moved), else what is wrong.
-fn compare(h: &mut HoleCorrection, a: &DrillPoint, d: &Dialect) -> Option<String> {
-    let decimals = d.min_decimals(h.hole.units);
+/// Compares the hole the corrected program drills (`a`) with what is expected of it:
+/// when it is within half a unit on every compared axis, what was written and whether it
+/// moved; else what is wrong.
+fn compare(e: &Expect, a: &DrillPoint, d: &Dialect) -> Result<([f64; 4], bool), String> {
+    let decimals = d.min_decimals(e.units);
     let got = [a.x, a.y, a.z, a.r];
-    let axes = if h.hole.cycle.keeps_approach() { 3 } else { 4 };
+    let axes = if e.keeps_approach { 3 } else { 4 };
     for k in 0..axes {
-        let want = h.corrected[k];
+        let want = e.corrected[k];
         if !rewrite::resolution::within_half_unit(got[k], want, decimals) {
-            return Some(format!(
+            return Err(format!(
                 "hole {} (line {}): {} is {} instead of {}",
-                h.hole.index,
-                h.hole.line,
+                e.index,
+                e.line,
                 ["X", "Y", "Z", "R"][k],
                 got[k],
                 want
             ));
         }
     }
-    let orig = [h.hole.x, h.hole.y, h.hole.z, h.hole.r];
-    h.written = got;
-    h.moved = (0..axes).any(|k| !rewrite::resolution::same_value(got[k], orig[k], decimals));
-    None
+    let moved = (0..axes).any(|k| !rewrite::resolution::same_value(got[k], e.orig[k], decimals));
+    Ok((got, moved))
 }

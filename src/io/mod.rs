@@ -9,4 +9,4 @@ pub mod spill;
 pub mod staged;
 
 pub use reason::reason;
-pub use staged::{Staged, StagedError};
+pub use staged::{Stage, Staged, StagedError};

@@ -158,6 +158,96 @@ fn keep_old(path: &Path) -> std::io::Result<tempfile::TempPath> {
 pub struct Staged {
     files: Vec<(tempfile::NamedTempFile, PathBuf)>,
     special: Vec<(PathBuf, Vec<u8>)>,
+    /// Targets opened with [`Staged::open`] and not finished yet.
+    open: Vec<PathBuf>,
+}
+
+/// One output being written into its temporary file ([`Staged::open`]): a writer that
+/// can read back what it holds, handed to [`Staged::finish`] when it is complete, or
+/// dropped (which removes the temporary file). Its write errors name the target.
+pub struct Stage {
+    path: PathBuf,
+    to: StageTo,
+}
+
+enum StageTo {
+    File(std::io::BufWriter<tempfile::NamedTempFile>),
+    /// A device or pipe target: its bytes wait in memory for the commit.
+    Memory(Vec<u8>),
+}
+
+impl Stage {
+    /// The target.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn failed(&self, source: std::io::Error) -> std::io::Error {
+        std::io::Error::other(StagedError::Write {
+            path: self.path.clone(),
+            source,
+        })
+    }
+
+    /// Everything written so far, read back from the temporary file.
+    pub fn read_back(&mut self) -> std::io::Result<Vec<u8>> {
+        use std::io::{Read, Seek, SeekFrom};
+        let r = match &mut self.to {
+            StageTo::Memory(v) => return Ok(v.clone()),
+            StageTo::File(w) => w.flush().and_then(|_| {
+                let f = w.get_mut().as_file_mut();
+                let mut back = Vec::with_capacity(f.metadata()?.len() as usize);
+                f.seek(SeekFrom::Start(0))?;
+                f.read_to_end(&mut back)?;
+                f.seek(SeekFrom::End(0))?;
+                Ok(back)
+            }),
+        };
+        r.map_err(|e| self.failed(e))
+    }
+}
+
+impl Write for Stage {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = match &mut self.to {
+            StageTo::File(w) => w.write(buf),
+            StageTo::Memory(v) => v.write(buf),
+        };
+        r.map_err(|e| self.failed(e))
+    }
+
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        let r = match &mut self.to {
+            StageTo::File(w) => w.write_all(buf),
+            StageTo::Memory(v) => v.write_all(buf),
+        };
+        r.map_err(|e| self.failed(e))
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = match &mut self.to {
+            StageTo::File(w) => w.flush(),
+            StageTo::Memory(_) => Ok(()),
+        };
+        r.map_err(|e| self.failed(e))
+    }
+}
+
+/// A stage is the job's output sink: written during the walk, read back for the
+/// read-back before anything is committed.
+impl crate::correct::Output for Stage {
+    fn writer(&mut self) -> &mut dyn Write {
+        self
+    }
+
+    fn written(&mut self) -> std::io::Result<std::borrow::Cow<'_, [u8]>> {
+        self.read_back().map(std::borrow::Cow::Owned)
+    }
+}
+
+/// The [`StagedError`] a [`Stage`]'s write error carries, if it is one.
+pub fn staged_error(e: &std::io::Error) -> Option<&StagedError> {
+    e.get_ref()?.downcast_ref::<StagedError>()
 }
 
 /// Whether `path` exists and is not a regular file or folder: a device, a named pipe or
@@ -169,10 +259,7 @@ fn is_special(path: &Path) -> bool {
 impl Staged {
     /// An empty set.
     pub fn new() -> Staged {
-        Staged {
-            files: Vec::new(),
-            special: Vec::new(),
-        }
+        Staged::default()
     }
 
     /// Writes `bytes` to a temporary file in `path`'s folder. Refuses a folder, and a
@@ -190,6 +277,23 @@ impl Staged {
         path: &Path,
         write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<(), StagedError> {
+        let mut stage = self.open(path)?;
+        match write(&mut stage) {
+            Ok(()) => self.finish(stage),
+            Err(source) => {
+                self.open.retain(|p| p.as_path() != stage.path());
+                Err(StagedError::Write {
+                    path: path.to_path_buf(),
+                    source,
+                })
+            }
+        }
+    }
+
+    /// Starts the output `path`: its temporary file is made beside it now, and written
+    /// as the returned [`Stage`] is; [`Staged::finish`] adds it to the set. Refuses a
+    /// folder, and a target already staged or open.
+    pub fn open(&mut self, path: &Path) -> Result<Stage, StagedError> {
         let target = || path.to_path_buf();
         if path.file_name().is_none() || path.is_dir() {
             return Err(StagedError::Folder { path: target() });
@@ -200,6 +304,7 @@ impl Staged {
             .iter()
             .map(|(_, p)| p)
             .chain(self.special.iter().map(|(p, _)| p))
+            .chain(self.open.iter())
             .find(|p| identity(p) == id)
         {
             return Err(StagedError::NamedTwice {
@@ -207,41 +312,53 @@ impl Staged {
                 first: first.clone(),
             });
         }
-        if is_special(path) {
-            let mut bytes = Vec::new();
-            write(&mut bytes).map_err(|source| StagedError::Write {
-                path: target(),
-                source,
-            })?;
-            self.special.push((path.to_path_buf(), bytes));
-            return Ok(());
+        let to = if is_special(path) {
+            StageTo::Memory(Vec::new())
+        } else {
+            // 0o666 before the umask, as for any new file (tempfile's default is 0o600).
+            let mut builder = tempfile::Builder::new();
+            builder.prefix(".holecomp-");
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                builder.permissions(std::fs::Permissions::from_mode(0o666));
+            }
+            // The temporary file's name is never shown: the user knows only the target.
+            // On failure it is dropped, which removes the partial temporary file.
+            let tmp = builder
+                .tempfile_in(dir_of(path))
+                .map_err(|source| StagedError::Create {
+                    path: target(),
+                    dir: dir_of(path),
+                    source,
+                })?;
+            StageTo::File(std::io::BufWriter::with_capacity(1 << 16, tmp))
+        };
+        self.open.push(path.to_path_buf());
+        Ok(Stage {
+            path: path.to_path_buf(),
+            to,
+        })
+    }
+
+    /// Adds a complete [`Stage`] to the set (its file reaches the disk now).
+    pub fn finish(&mut self, stage: Stage) -> Result<(), StagedError> {
+        self.open.retain(|p| p.as_path() != stage.path);
+        let Stage { path, to } = stage;
+        match to {
+            StageTo::Memory(bytes) => self.special.push((path, bytes)),
+            StageTo::File(out) => {
+                let tmp = out
+                    .into_inner()
+                    .map_err(|e| e.into_error())
+                    .and_then(|tmp| tmp.as_file().sync_all().map(|_| tmp))
+                    .map_err(|source| StagedError::Write {
+                        path: path.clone(),
+                        source,
+                    })?;
+                self.files.push((tmp, path));
+            }
         }
-        // 0o666 before the umask, as for any new file (tempfile's default is 0o600).
-        let mut builder = tempfile::Builder::new();
-        builder.prefix(".holecomp-");
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            builder.permissions(std::fs::Permissions::from_mode(0o666));
-        }
-        // The temporary file's name is never shown: the user knows only the target.
-        let tmp = builder
-            .tempfile_in(dir_of(path))
-            .map_err(|source| StagedError::Create {
-                path: target(),
-                dir: dir_of(path),
-                source,
-            })?;
-        // On failure `tmp` is dropped, which removes the partial temporary file.
-        let mut out = std::io::BufWriter::with_capacity(1 << 16, tmp);
-        let tmp = write(&mut out)
-            .and_then(|_| out.into_inner().map_err(|e| e.into_error()))
-            .and_then(|tmp| tmp.as_file().sync_all().map(|_| tmp))
-            .map_err(|source| StagedError::Write {
-                path: target(),
-                source,
-            })?;
-        self.files.push((tmp, path.to_path_buf()));
         Ok(())
     }
 

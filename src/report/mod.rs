@@ -91,8 +91,8 @@ impl Report<'_> {
             cmd.push_str(&shell_word(&self.dialect));
         }
         if self.corrected.units_source == crate::interp::UnitsSource::Stated {
-            if let Some(h) = self.corrected.holes.first() {
-                cmd.push_str(&format!(" --units {}", h.hole.units));
+            if let Some(u) = self.corrected.tally.first_units {
+                cmd.push_str(&format!(" --units {u}"));
             }
         }
         cmd
@@ -104,33 +104,22 @@ impl Report<'_> {
         &self.corrected.inputs
     }
 
-    /// The summary figures.
+    /// The summary figures (from the job's tally: no list of holes is needed).
     pub fn summary(&self) -> Summary {
-        let h = &self.corrected.holes;
+        let t = &self.corrected.tally;
         // The program's unit; a program that switches G20/G21 gets its figures converted
         // to the sidecar's unit, so no sum or maximum mixes mm and inch.
-        let units = match h.first() {
-            Some(first) if h.iter().all(|c| c.hole.units == first.hole.units) => first.hole.units,
-            _ => self.sidecar.units,
-        };
-        let magnitude = |c: &HoleCorrection| c.magnitude * c.hole.units.factor_to(units);
+        let f = t.figures(self.sidecar.units);
         Summary {
-            holes: h.len(),
-            corrected: h.iter().filter(|c| c.moved).count(),
-            max_correction: h.iter().map(magnitude).fold(0.0, f64::max),
-            mean_correction: if h.is_empty() {
-                0.0
-            } else {
-                h.iter().map(magnitude).sum::<f64>() / h.len() as f64
-            },
-            flagged: self.flagged_holes().len(),
-            units,
+            holes: t.holes,
+            corrected: t.moved,
+            max_correction: f.max_correction,
+            mean_correction: f.mean_correction,
+            flagged: t.flagged,
+            units: f.units,
             milling_left: self.corrected.milling,
-            units_source: self.corrected.units_source.describe(units),
-            max_sigma: h
-                .iter()
-                .map(|c| c.sigma * c.hole.units.factor_to(units))
-                .fold(0.0, f64::max),
+            units_source: self.corrected.units_source.describe(f.units),
+            max_sigma: f.max_sigma,
         }
     }
 

@@ -1,16 +1,16 @@
 //! The read-back (`holecomp::correct::verify`) is the last safety net before a corrected
 //! program is written. These tests make the rewriter write a wrong number (through the
-//! `correct_tampered` hook, which edits the patch list before the program is built) or
+//! `Job::tamper` hook, which edits the patch list before the program is written) or
 //! hand the verification a wrong output, and require a refusal: with `verify` replaced by
 //! `Ok(())`, every one of them fails.
 
 use crate::common::samples;
-use holecomp::correct::{correct, correct_tampered, verify, Models, Refusal};
+use holecomp::correct::{correct, verify, Job, Models, Refusal};
 use holecomp::dialect::Dialect;
 use holecomp::rewrite::Patch;
 use holecomp::sidecar::Sidecar;
 
-struct Job {
+struct Sample {
     name: String,
     src: Vec<u8>,
     d: Dialect,
@@ -19,7 +19,7 @@ struct Job {
 }
 
 /// Every sample whose sidecar enables a model.
-fn jobs() -> Vec<Job> {
+fn jobs() -> Vec<Sample> {
     let mut v = Vec::new();
     for p in samples() {
         let side = holecomp::sidecar::load(&p.path.with_extension("holecomp.toml")).unwrap();
@@ -27,7 +27,7 @@ fn jobs() -> Vec<Job> {
         if !models.any() {
             continue;
         }
-        v.push(Job {
+        v.push(Sample {
             name: p.name.clone(),
             src: p.src(),
             d: p.dialect(),
@@ -74,6 +74,18 @@ fn bump(text: &str) -> Option<String> {
     None
 }
 
+/// The job of `j` with `tamper` applied to its patch list.
+fn tampered(
+    j: &Sample,
+    tamper: &dyn Fn(&mut Vec<Patch>),
+) -> Result<holecomp::correct::Corrected, Refusal> {
+    Job {
+        tamper: Some(tamper),
+        ..Job::new(&j.d, &j.side, &j.models)
+    }
+    .in_memory(&j.src)
+}
+
 fn unverified(r: Result<holecomp::correct::Corrected, Refusal>) -> String {
     match r {
         Err(Refusal::Unverified(why)) => why,
@@ -118,9 +130,7 @@ fn a_wrong_number_written_for_a_hole_is_refused() {
                 let tamper = |patches: &mut Vec<Patch>| {
                     patches[k].text = bump(&patches[k].text).unwrap();
                 };
-                let why = unverified(correct_tampered(
-                    &j.src, &j.d, &j.side, &j.models, false, &tamper,
-                ));
+                let why = unverified(tampered(&j, &tamper));
                 assert!(why.contains("instead of"), "{}: {why}", j.name);
                 checked += 1;
             }
@@ -152,9 +162,7 @@ fn a_hole_lost_or_added_is_refused() {
                 });
                 patches.sort_by_key(|p| p.range.start);
             };
-            let why = unverified(correct_tampered(
-                &j.src, &j.d, &j.side, &j.models, false, &add,
-            ));
+            let why = unverified(tampered(&j, &add));
             assert!(why.contains("hole(s) instead of"), "{}: {why}", j.name);
         }
         // Lost: the last hole's block emptied.
@@ -168,9 +176,7 @@ fn a_hole_lost_or_added_is_refused() {
             });
             patches.sort_by_key(|p| p.range.start);
         };
-        let why = unverified(correct_tampered(
-            &j.src, &j.d, &j.side, &j.models, false, &lose,
-        ));
+        let why = unverified(tampered(&j, &lose));
         assert!(why.contains("instead of"), "{}: {why}", j.name);
     }
 }

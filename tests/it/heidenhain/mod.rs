@@ -11,7 +11,7 @@ mod props;
 mod samples;
 
 use crate::common::{bin, expected, root, shift, snapshot_settings};
-use holecomp::correct::{correct_with, FrontEnd, Models};
+use holecomp::correct::{Corrected, FrontEnd, Job, Models, Refusal};
 use holecomp::dialect::Dialect;
 use holecomp::heidenhain::{self, lex, program, PointTable, Program, Tables};
 use holecomp::interp::DrillPoint;
@@ -22,6 +22,23 @@ use holecomp::units::Units;
 use proptest::prelude::*;
 use std::fs;
 use std::path::{Path, PathBuf};
+
+/// `correct` through the front end `fe`, in memory.
+fn correct_with(
+    src: &[u8],
+    d: &Dialect,
+    fe: &dyn FrontEnd,
+    side: &holecomp::sidecar::Sidecar,
+    models: &Models,
+    force: bool,
+) -> Result<Corrected, Refusal> {
+    Job {
+        front: Some(fe),
+        force,
+        ..Job::new(d, side, models)
+    }
+    .in_memory(src)
+}
 
 const SAMPLES: [&str; 3] = [
     "heidenhain-launch-container",
