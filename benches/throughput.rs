@@ -28,7 +28,7 @@
 #[path = "support/grid.rs"]
 mod grid;
 
-use holecomp::correct::{correct, Models};
+use holecomp::correct::{DiffSink, Job, Models, Output, Sinks};
 use holecomp::dialect::Dialect;
 use holecomp::interp::{self, BlockView, Observer};
 use holecomp::rewrite::{apply, rewrite, Target};
@@ -177,37 +177,66 @@ fn phase(name: &str, src: &[u8], d: &Dialect) -> usize {
         }
         "correct" => {
             let dir = tempfile::tempdir().expect("temp dir");
-            let side = holecomp::sidecar::load(&grid::sidecar(dir.path(), GRID)).expect("sidecar");
-            let models = Models::fit(&side).expect("fit");
-            // correct() reads its output back and refuses it unless every hole is within
-            // half a unit of its target.
-            let c = correct(src, d, &side, &models, false).expect("the grid corrects");
-            let moved = c.holes.iter().filter(|h| h.moved).count();
-            assert_eq!(moved, GRID * GRID, "every hole moves");
-            let diff = holecomp::report::diff::unified(
-                src,
-                &c.patches,
-                "a/grid.nc",
-                "b/grid.corrected.nc",
-                3,
-                holecomp::report::diff::Color::Never,
-            );
-            // Speed work keeps every output byte-identical: the corrected grid program
-            // and its `.diff`, as holecomp wrote them before (2026-12-15, 4b95fc0).
-            assert_eq!(
-                holecomp::correct::sha256(&c.output),
-                GRID_OUTPUT_SHA256,
-                "the corrected 1M program changed"
-            );
-            assert_eq!(
-                holecomp::correct::sha256(&diff),
-                GRID_DIFF_SHA256,
-                "the 1M program's .diff changed"
-            );
-            c.output.len() + diff.len()
+            let (out, diff) = correct_grid(src, d, dir.path());
+            out + diff
         }
         _ => panic!("unknown phase {name}"),
     }
+}
+
+/// The `correct` phase as `holecomp correct grid.nc --report grid.diff` runs it: the
+/// corrected program and its `.diff` streamed into staging files in `dir` during the
+/// walk, read back, committed. Returns the sizes of the two files.
+fn correct_grid(src: &[u8], d: &Dialect, dir: &std::path::Path) -> (usize, usize) {
+    let side = holecomp::sidecar::load(&grid::sidecar(dir, GRID)).expect("sidecar");
+    let models = Models::fit(&side).expect("fit");
+    let (out_path, diff_path) = (dir.join("grid.corrected.nc"), dir.join("grid.diff"));
+    let mut staged = holecomp::io::Staged::new();
+    let mut out = staged.open(&out_path).expect("stage the program");
+    let mut diff = staged.open(&diff_path).expect("stage the diff");
+    let job = Job {
+        records: false,
+        ..Job::new(d, &side, &models)
+    };
+    let mut scratch = holecomp::io::spill::scratch_file;
+    let sinks = Sinks {
+        output: &mut out as &mut dyn Output,
+        diffs: vec![DiffSink {
+            to: &mut diff,
+            old_name: "a/grid.nc".into(),
+            new_name: "b/grid.corrected.nc".into(),
+            color: holecomp::report::diff::Color::Never,
+        }],
+        scratch: Some(&mut scratch),
+    };
+    // The job reads its output back and refuses it unless every hole is within half a
+    // unit of its target.
+    let c = job.run(src, sinks).expect("the grid corrects");
+    assert_eq!(c.tally.moved, GRID * GRID, "every hole moves");
+    staged.finish(out).expect("program staged");
+    staged.finish(diff).expect("diff staged");
+    staged.commit().expect("commit");
+    let len = |p: &std::path::Path| std::fs::metadata(p).map_or(0, |m| m.len() as usize);
+    (len(&out_path), len(&diff_path))
+}
+
+/// Speed work keeps every output byte-identical: the corrected grid program and its
+/// `.diff`, as holecomp wrote them before (2026-12-15, 4b95fc0). Checked once per child,
+/// outside the timed runs.
+fn check_grid(src: &[u8], d: &Dialect) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    correct_grid(src, d, dir.path());
+    let read = |n: &str| std::fs::read(dir.path().join(n)).expect("the committed file");
+    assert_eq!(
+        holecomp::correct::sha256(&read("grid.corrected.nc")),
+        GRID_OUTPUT_SHA256,
+        "the corrected 1M program changed"
+    );
+    assert_eq!(
+        holecomp::correct::sha256(&read("grid.diff")),
+        GRID_DIFF_SHA256,
+        "the 1M program's .diff changed"
+    );
 }
 
 /// The child: generates the input, runs the phase `RUNS` times, prints one line.
@@ -228,6 +257,9 @@ fn child(name: &str, holes: usize) {
         best = best.min(t.elapsed().as_secs_f64());
     }
     let peak = status_kb("VmHWM:").unwrap_or(0);
+    if name == "correct" {
+        check_grid(&src, &d);
+    }
     println!(
         "RESULT {name} {} {best} {base} {peak} {check} {}",
         src.len(),
