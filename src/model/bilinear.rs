@@ -146,6 +146,22 @@ struct Patch {
     corners: [usize; 4],
     /// Their in-plane nominal positions.
     q: [[f64; 2]; 4],
+    /// What [`Patch::invert`] needs of the corners, computed once (the same arithmetic
+    /// as per point, so every inversion is bit for bit what it was).
+    inv: Inverse,
+}
+
+/// The constants of a patch's inversion: the edge vectors `e = q10 - q00`, `f = q01 -
+/// q00`, the twist `g`, `k2 = g × f`, `e × f`, and whether the quadratic in `v` is
+/// linear.
+#[derive(Clone, Copy, Debug)]
+struct Inverse {
+    e: [f64; 2],
+    f: [f64; 2],
+    g: [f64; 2],
+    k2: f64,
+    exf: f64,
+    linear: bool,
 }
 
 /// The (piecewise) bilinear error surface.
@@ -202,6 +218,30 @@ fn cluster(values: &[f64], tol: f64) -> (Vec<usize>, Vec<f64>) {
 }
 
 impl Patch {
+    fn new(corners: [usize; 4], q: [[f64; 2]; 4]) -> Patch {
+        let [q00, q10, q11, q01] = q;
+        let e = sub(q10, q00);
+        let f = sub(q01, q00);
+        let g = [
+            q00[0] - q10[0] + q11[0] - q01[0],
+            q00[1] - q10[1] + q11[1] - q01[1],
+        ];
+        let k2 = cross(g, f);
+        let exf = cross(e, f);
+        Patch {
+            corners,
+            q,
+            inv: Inverse {
+                e,
+                f,
+                g,
+                k2,
+                exf,
+                linear: k2.abs() <= 1e-12 * exf.abs(),
+            },
+        }
+    }
+
     fn check(&self) -> Result<(), LatticeError> {
         let q = self.q;
         let diam = (0..4)
@@ -268,23 +308,23 @@ impl Patch {
     /// steps to polish (and to recover when far outside the patch the quadratic has no
     /// real root).
     fn invert(&self, p: [f64; 2]) -> [f64; 2] {
-        let [q00, q10, q11, q01] = self.q;
-        let e = sub(q10, q00);
-        let f = sub(q01, q00);
-        let g = [
-            q00[0] - q10[0] + q11[0] - q01[0],
-            q00[1] - q10[1] + q11[1] - q01[1],
-        ];
-        let h = sub(p, q00);
-        let k2 = cross(g, f);
-        let k1 = cross(e, f) + cross(h, g);
+        let Inverse {
+            e,
+            f,
+            g,
+            k2,
+            exf,
+            linear,
+        } = self.inv;
+        let h = sub(p, self.q[0]);
+        let k1 = exf + cross(h, g);
         let k0 = cross(h, e);
         let u_of = |v: f64| {
             let a = [e[0] + v * g[0], e[1] + v * g[1]];
             let r = [h[0] - v * f[0], h[1] - v * f[1]];
             (r[0] * a[0] + r[1] * a[1]) / (a[0] * a[0] + a[1] * a[1])
         };
-        let mut best = if k2.abs() <= 1e-12 * cross(e, f).abs() {
+        let mut best = if linear {
             let v = -k0 / k1;
             [u_of(v), v]
         } else {
@@ -323,7 +363,8 @@ impl Patch {
             let du = cross(r, jv) / det;
             let dv = cross(ju, r) / det;
             let next = [u - du, v - dv];
-            if !next.iter().all(|c| c.is_finite()) {
+            // A step that changes nothing repeats itself: the later ones are no-ops.
+            if !next.iter().all(|c| c.is_finite()) || next == best {
                 break;
             }
             best = next;
@@ -403,10 +444,7 @@ impl BilinearSurface {
             })
             .unwrap_or(0);
         let idx = [0, 1, 2, 3].map(|k| order[(start + k) % 4]);
-        let patch = Patch {
-            corners: idx,
-            q: idx.map(|i| q[i]),
-        };
+        let patch = Patch::new(idx, idx.map(|i| q[i]));
         patch.check()?;
         Ok(patch)
     }
@@ -478,10 +516,7 @@ impl BilinearSurface {
                     node(r + 1, c + 1),
                     node(r + 1, c),
                 ];
-                let patch = Patch {
-                    corners: idx,
-                    q: idx.map(|i| q[i]),
-                };
+                let patch = Patch::new(idx, idx.map(|i| q[i]));
                 patch.check()?;
                 patches.push(patch);
             }
@@ -590,10 +625,7 @@ mod tests {
     fn general_convex_quad_inverts_analytically() {
         // A trapezoid-like convex quad; pick (u, v), map forward, invert, compare.
         let q = [[0.0, 0.0], [10.0, 1.0], [8.0, 7.0], [-1.0, 5.0]];
-        let patch = Patch {
-            corners: [0, 1, 2, 3],
-            q,
-        };
+        let patch = Patch::new([0, 1, 2, 3], q);
         patch.check().unwrap();
         for &(u, v) in &[(0.3, 0.7), (0.0, 0.0), (1.0, 1.0), (0.5, 0.5), (0.91, 0.13)] {
             let p = patch.map(u, v);
@@ -660,10 +692,10 @@ mod tests {
             BilinearSurface::new(&same),
             Err(LatticeError::Coincident { .. })
         ));
-        let bowtie = Patch {
-            corners: [0, 1, 2, 3],
-            q: [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]],
-        };
+        let bowtie = Patch::new(
+            [0, 1, 2, 3],
+            [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]],
+        );
         assert!(matches!(
             bowtie.check(),
             Err(LatticeError::SelfIntersecting { .. })
