@@ -318,65 +318,26 @@ mod tests {
         assert_eq!(find_stamp(stamp.as_bytes()), Some(1));
     }
 
+    /// The offsets worked out by hand: after `%` and a Fanuc `O` number, a `:` program
+    /// number or a Sinumerik `;$PATH` line right after it (leading blanks allowed, any
+    /// line end), else after `%` alone, else at the top.
     #[test]
-    fn the_stamp_goes_after_the_program_start_as_with_a_whole_index() {
-        for text in [
-            "%\nO1000\nG0 X1.\n",
-            "%\r\nO1\r\nX1.\r\n",
-            "%\rO1\rX1.",
-            "%",
-            "%\n",
-            "%\n;$PATH=/x\nG0\n",
-            "G0\n",
-            "",
-            "  %\n  o2\n",
-            "%\r\n:12",
+    fn the_stamp_goes_after_the_program_start() {
+        for (text, want) in [
+            ("%\nO1000\nG0 X1.\n", 8),
+            ("%\r\nO1\r\nX1.\r\n", 7),
+            ("%\rO1\rX1.", 5),
+            ("%", 1),
+            ("%\n", 2),
+            ("%\n;$PATH=/x\nG0\n", 12),
+            ("%\nG0 X1.\nO2\n", 2),
+            ("G0\n", 0),
+            ("", 0),
+            ("  %\n  o2\n", 9),
+            ("%\r\n:12", 6),
+            ("(x)\n%\nO1\n", 0),
         ] {
-            let src = text.as_bytes();
-            let idx = LineIndex::new(src);
-            let whole = {
-                // stamp_offset with the whole file indexed.
-                let r1 = idx.line_range(src, 1);
-                let first: Vec<u8> = src[r1]
-                    .iter()
-                    .copied()
-                    .skip_while(|b| *b == b' ' || *b == b'\t')
-                    .collect();
-                if !first.starts_with(b"%") {
-                    0
-                } else {
-                    let end = |n: usize| {
-                        let r = idx.line_range(src, n);
-                        if r.start >= src.len() {
-                            return None;
-                        }
-                        let mut e = r.end;
-                        if src.get(e) == Some(&b'\r') {
-                            e += 1;
-                        }
-                        if src.get(e) == Some(&b'\n') {
-                            e += 1;
-                        }
-                        Some(e)
-                    };
-                    let mut at = end(1).unwrap_or(src.len());
-                    let second: Vec<u8> = src[idx.line_range(src, 2)]
-                        .iter()
-                        .copied()
-                        .skip_while(|b| *b == b' ' || *b == b'\t')
-                        .collect();
-                    if at < src.len()
-                        && (second
-                            .first()
-                            .is_some_and(|b| matches!(b, b'O' | b'o' | b':'))
-                            || second.starts_with(b";$PATH"))
-                    {
-                        at = end(2).unwrap_or(src.len());
-                    }
-                    at
-                }
-            };
-            assert_eq!(stamp_offset(src), whole, "{text:?}");
+            assert_eq!(stamp_offset(text.as_bytes()), want, "{text:?}");
         }
     }
 }
