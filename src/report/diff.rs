@@ -161,6 +161,8 @@ pub struct Stream<'s, 'w> {
     /// The line the cursor is on: its number and bytes.
     cur: (usize, Range<usize>),
     group: Option<Group>,
+    /// A closed group's list, kept for the next (no allocation per changed line).
+    spare: Vec<(Range<usize>, Range<usize>)>,
     texts: String,
     /// The open group's new text (rebuilt when it closes; for an empty program, all of it).
     new: Vec<u8>,
@@ -192,6 +194,7 @@ impl<'s, 'w> Stream<'s, 'w> {
             color,
             cur: (0, 0..first_end),
             group: None,
+            spare: Vec::new(),
             texts: String::new(),
             new: Vec::new(),
             hunk: None,
@@ -247,11 +250,14 @@ impl<'s, 'w> Stream<'s, 'w> {
                 None => {
                     self.texts.clear();
                     self.texts.push_str(text);
+                    let mut patches = std::mem::take(&mut self.spare);
+                    patches.clear();
+                    patches.push((range, 0..self.texts.len()));
                     self.group = Some(Group {
                         lo,
                         hi,
                         bytes: a.start..b.end,
-                        patches: vec![(range, 0..self.texts.len())],
+                        patches,
                     });
                     return Ok(());
                 }
@@ -284,7 +290,9 @@ impl<'s, 'w> Stream<'s, 'w> {
             self.group = Some(g);
             return Ok(());
         }
-        if self.new[..] != old[g.bytes.clone()] {
+        let changed = self.new[..] != old[g.bytes.clone()];
+        self.spare = g.patches;
+        if changed {
             self.change(g.lo, g.hi, g.bytes)?;
         }
         Ok(())

@@ -10,7 +10,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         let Some(call) = &v.call else { return };
         let Some(h) = v.holes.first() else { return };
         let t = (self.target)(h);
-        let mut ins = Writer::new(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
+        let mut ins = self.writer(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
         if ctx.slots[0].is_some() || ctx.slots[1].is_some() {
             let before = self.cpos;
             for a in 0..2 {

@@ -14,7 +14,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         let (Some(b), Some(slot)) = (self.cpos[2], ctx.slots[2].clone()) else {
             return;
         };
-        let mut ins = Writer::new(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
+        let mut ins = self.writer(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
         let origin = if v.incremental { b } else { 0.0 };
         let w = self.put_from(b'Z', Some(&slot), t.z, origin, None, &mut ins);
         self.flush(ctx.insert_at, ins);
@@ -44,7 +44,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         };
         let old_z = self.cpos[2];
         // R first: in G91 Z is measured from it. Inserted words still read X Y Z R.
-        let (mut ins_r, mut ins_z) = (ins.another(), ins.another());
+        let (mut ins_r, mut ins_z) = (self.another(ins), self.another(ins));
         let r_origin = if inc { base? } else { 0.0 };
         let r_c = self.put_from(
             b'R',
@@ -84,6 +84,8 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         }
         ins.text.push_str(&ins_z.text);
         ins.text.push_str(&ins_r.text);
+        self.recycle(ins_z);
+        self.recycle(ins_r);
         let old = old_z.map(|z| z.max(r_c));
         self.cpos[2] = if retract_r {
             Some(r_c)
@@ -117,7 +119,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
             return;
         }
         let first_target = (self.target)(&v.holes[0]);
-        let mut ins = Writer::new(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
+        let mut ins = self.writer(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
         let start_pos = self.cpos;
         if self
             .cycle_hole(v, &ctx.slots, first_target, false, retract_r, &mut ins)
@@ -171,7 +173,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
             }
             let empty: [Option<Slot>; 4] = [None, None, None, None];
             for t in &targets[1..] {
-                let mut line = Writer::new(true, ctx.lower, Style::default());
+                let mut line = self.writer(true, ctx.lower, Style::default());
                 if self
                     .cycle_hole(v, &empty, *t, true, retract_r, &mut line)
                     .is_none()
@@ -180,6 +182,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                 }
                 lines.push_str(line.text.trim_start());
                 lines.push_str(&nl);
+                self.recycle(line);
             }
             let at = ctx.block_end;
             if ctx.newline.is_none() {

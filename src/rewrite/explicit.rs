@@ -67,7 +67,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         let to_pm = self.units.factor_to(pm.units);
         let xy = [xy[0] * to_pm, xy[1] * to_pm];
         let here_units = std::mem::replace(&mut self.units, pm.units);
-        let mut ins = Writer::new(pm.spaced, pm.lower, Self::sibling(&pm.slots));
+        let mut ins = self.writer(pm.spaced, pm.lower, Self::sibling(&pm.slots));
         for a in 0..3 {
             let slot = pm.slots[a].as_ref();
             let desired = if a < 2 { Some(xy[a]) } else { pm.orig_after[2] };
@@ -129,7 +129,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                 self.cpos[2] = None;
                 continue;
             };
-            let mut ins = Writer::new(m.spaced, m.lower, m.sib);
+            let mut ins = self.writer(m.spaced, m.lower, m.sib);
             let w = match (m.incremental, self.cpos[2]) {
                 (true, None) => None,
                 (inc, before) => {

@@ -129,6 +129,7 @@ pub fn rewrite_into(
         patches: Pending::default(),
         to,
         seen_hole: false,
+        spare: Vec::new(),
         diags: Vec::new(),
         cpos: [None; 3],
         c_cycle_z: None,
@@ -270,11 +271,6 @@ impl Writer {
         }
     }
 
-    /// An empty writer for the same block.
-    fn another(&self) -> Writer {
-        Writer::new(self.spaced, self.lower, self.sibling)
-    }
-
     /// Appends the word `letter value`; returns the value as written.
     fn word(&mut self, letter: u8, value: f64, min_decimals: usize) -> f64 {
         let style = Style {
@@ -319,6 +315,8 @@ struct Rewriter<'d, 'e, F> {
     to: &'e mut dyn Emit,
     /// Whether a hole was seen: a program without holes is left as it is (no patch).
     seen_hole: bool,
+    /// Buffers of used [`Writer`]s.
+    spare: Vec<String>,
     diags: Vec<Diagnostic>,
     /// The corrected program's position.
     cpos: Position,
@@ -425,6 +423,29 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         if !w.text.is_empty() {
             self.patches.push(at..at, &w.text);
         }
+        self.recycle(w);
+    }
+
+    /// A [`Writer`] for a block, its buffer reused (no allocation per block).
+    fn writer(&mut self, spaced: bool, lower: bool, sibling: Style) -> Writer {
+        let mut w = Writer::new(spaced, lower, sibling);
+        if let Some(t) = self.spare.pop() {
+            w.text = t;
+        }
+        w
+    }
+
+    /// An empty writer for the same block as `w`.
+    fn another(&mut self, w: &Writer) -> Writer {
+        self.writer(w.spaced, w.lower, w.sibling)
+    }
+
+    /// Keeps a used writer's buffer for the next.
+    fn recycle(&mut self, mut w: Writer) {
+        if self.spare.len() < 8 {
+            w.text.clear();
+            self.spare.push(w.text);
+        }
     }
 
     fn plain_move(&mut self, v: &BlockView<'_>, ctx: &Ctx, motion: Motion) {
@@ -444,7 +465,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                 }
             }
         }
-        let mut ins = Writer::new(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
+        let mut ins = self.writer(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
         let first_patch = self.patches.seq();
         for a in 0..3 {
             let slot = ctx.slots[a].clone();
