@@ -347,7 +347,12 @@ impl Patch {
             best = [0.5, 0.5];
         }
         // Newton on S0(u, v) - p = 0; the Jacobian columns are e + v·g and f + u·g.
-        for _ in 0..4 {
+        // A step is a function of the point alone, so a step that changes nothing, or
+        // one back to the point before (rounding flipping a last bit to and fro),
+        // repeats itself: the result of the remaining steps is known without them.
+        const STEPS: usize = 4;
+        let mut before = [f64::NAN; 2];
+        for step in 0..STEPS {
             let [u, v] = best;
             let s = self.map(u, v);
             let r = sub(s, p);
@@ -363,10 +368,17 @@ impl Patch {
             let du = cross(r, jv) / det;
             let dv = cross(ju, r) / det;
             let next = [u - du, v - dv];
-            // A step that changes nothing repeats itself: the later ones are no-ops.
             if !next.iter().all(|c| c.is_finite()) || next == best {
                 break;
             }
+            if next == before {
+                // best, next, best, ...: after the steps left, this one included.
+                if (STEPS - 1 - step) % 2 == 0 {
+                    best = next;
+                }
+                break;
+            }
+            before = best;
             best = next;
         }
         best
