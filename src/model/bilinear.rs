@@ -373,7 +373,7 @@ impl Patch {
             }
             if next == before {
                 // best, next, best, ...: after the steps left, this one included.
-                if (STEPS - 1 - step) % 2 == 0 {
+                if (STEPS - 1 - step).is_multiple_of(2) {
                     best = next;
                 }
                 break;
