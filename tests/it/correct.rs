@@ -164,19 +164,31 @@ fn corrections_over_the_limit_are_refused_naming_the_worst_holes() {
         .replace("max_correction = 4.0", "max_correction = 1.0");
     fs::write(&toml, t).unwrap();
     let before = files(dir.path());
-    let err = run_refused(
-        bin()
-            .arg("correct")
-            .arg(dir.path().join("launch-container.nc"))
-            .arg("--report")
-            .arg(dir.path().join("r.json")),
-    );
-    assert!(
-        err.contains("max_correction = 1") && err.contains("hole ") && err.contains("(line "),
-        "{err}"
-    );
-    assert!(err.contains("nothing was written"), "{err}");
-    assert_eq!(files(dir.path()), before, "nothing may be written");
+    // With a `.json` report the holes are kept; with a `.diff` alone the program and the
+    // diff are streamed into their staging files during the walk, which the refusal
+    // must drop. The refusal is the same.
+    let mut refusals = Vec::new();
+    for report in ["r.json", "r.diff"] {
+        let err = run_refused(
+            bin()
+                .arg("correct")
+                .arg(dir.path().join("launch-container.nc"))
+                .arg("--report")
+                .arg(dir.path().join(report)),
+        );
+        assert!(
+            err.contains("max_correction = 1") && err.contains("hole ") && err.contains("(line "),
+            "{err}"
+        );
+        assert!(err.contains("nothing was written"), "{err}");
+        assert_eq!(
+            files(dir.path()),
+            before,
+            "{report}: nothing may be written"
+        );
+        refusals.push(err);
+    }
+    assert_eq!(refusals[0], refusals[1]);
 }
 
 #[test]
@@ -947,4 +959,56 @@ fn axis_residual_field_is_inside_the_axis_compensation() {
         assert!(h["sigma"].as_f64().unwrap() > 0.0);
     }
     assert!(moved > 0);
+}
+
+/// The streaming job without records (the CLI's path for a `.diff` alone) writes, for
+/// every sample with a model, the program and the diff that the in-memory job with
+/// records gives (its output and `unified` of its patch list), with the same figures;
+/// the scratch files are used (a spill that lost bytes would fail the read-back).
+#[test]
+fn the_streaming_job_writes_what_the_job_with_records_gives() {
+    use holecomp::correct::{DiffSink, Job, Sinks};
+    let mut checked = 0;
+    for p in crate::common::samples() {
+        let side = holecomp::sidecar::load(&p.path.with_extension("holecomp.toml")).unwrap();
+        let models = Models::fit(&side).unwrap();
+        if !models.any() {
+            continue;
+        }
+        let (src, d) = (p.src(), p.dialect());
+        let kept = correct(&src, &d, &side, &models, false).unwrap();
+        let want_diff =
+            holecomp::report::diff::unified(&src, &kept.patches, "a/p", "b/q", 3, Color::Never);
+        let (mut out, mut diff) = (Vec::new(), Vec::new());
+        let mut scratch = holecomp::io::spill::scratch_file;
+        let job = Job {
+            records: false,
+            ..Job::new(&d, &side, &models)
+        };
+        let streamed = job
+            .run(
+                &src,
+                Sinks {
+                    output: &mut out,
+                    diffs: vec![DiffSink {
+                        to: &mut diff,
+                        old_name: "a/p".into(),
+                        new_name: "b/q".into(),
+                        color: Color::Never,
+                    }],
+                    scratch: Some(&mut scratch),
+                },
+            )
+            .unwrap();
+        assert_eq!(out, kept.output, "{}", p.name);
+        assert_eq!(diff, want_diff, "{}", p.name);
+        assert_eq!(streamed.tally, kept.tally, "{}", p.name);
+        assert!(streamed.holes.is_empty() && streamed.patches.is_empty());
+        assert_eq!(
+            streamed.tally.moved,
+            kept.holes.iter().filter(|h| h.moved).count()
+        );
+        checked += 1;
+    }
+    assert!(checked >= 3, "{checked}");
 }
