@@ -36,47 +36,111 @@ impl Expect {
         }
     }
 
-    const SIZE: usize = 8 * 8 + 8 + 4 + 1;
-
-    fn write(&self, to: &mut Vec<u8>) {
-        for v in self.orig.iter().chain(&self.corrected) {
+    /// Appends `self` to `to`, coded against the hole before (`prev`): a tag byte (which
+    /// programmed coordinates are the previous hole's, bit for bit; the cycle kind and
+    /// the units), the hole number and line as differences (zig-zag varints), then the
+    /// programmed coordinates that differ and the four corrected ones, 8 bytes each. A
+    /// grid's hole takes about 43 bytes instead of 77.
+    fn write(&self, prev: &Expect, to: &mut Vec<u8>) {
+        let mut tag = u8::from(self.keeps_approach) << 4 | u8::from(self.units == Units::Inch) << 5;
+        for k in 0..4 {
+            if self.orig[k].to_bits() == prev.orig[k].to_bits() {
+                tag |= 1 << k;
+            }
+        }
+        to.push(tag);
+        varint(to, self.index as i64 - prev.index as i64);
+        varint(to, i64::from(self.line) - i64::from(prev.line));
+        for k in 0..4 {
+            if tag & (1 << k) == 0 {
+                to.extend_from_slice(&self.orig[k].to_le_bytes());
+            }
+        }
+        for v in &self.corrected {
             to.extend_from_slice(&v.to_le_bytes());
         }
-        to.extend_from_slice(&(self.index as u64).to_le_bytes());
-        to.extend_from_slice(&self.line.to_le_bytes());
-        to.push(u8::from(self.keeps_approach) | (u8::from(self.units == Units::Inch) << 1));
     }
 
-    fn read(b: &[u8; Self::SIZE]) -> Expect {
-        let f = |k: usize| {
+    /// Reads one record written by [`Expect::write`] after `prev`.
+    fn read(prev: &Expect, r: &mut dyn Read) -> std::io::Result<Expect> {
+        let mut b = [0u8; 1];
+        r.read_exact(&mut b)?;
+        let tag = b[0];
+        let index = (prev.index as i64 + read_varint(r)?) as usize;
+        let line = (i64::from(prev.line) + read_varint(r)?) as u32;
+        let f = |r: &mut dyn Read| -> std::io::Result<f64> {
             let mut w = [0u8; 8];
-            w.copy_from_slice(&b[8 * k..8 * k + 8]);
-            f64::from_le_bytes(w)
+            r.read_exact(&mut w)?;
+            Ok(f64::from_le_bytes(w))
         };
-        let mut idx = [0u8; 8];
-        idx.copy_from_slice(&b[64..72]);
-        let mut line = [0u8; 4];
-        line.copy_from_slice(&b[72..76]);
-        let bits = b[76];
-        Expect {
-            index: u64::from_le_bytes(idx) as usize,
-            line: u32::from_le_bytes(line),
-            units: if bits & 2 != 0 {
+        let mut orig = prev.orig;
+        for (k, o) in orig.iter_mut().enumerate() {
+            if tag & (1 << k) == 0 {
+                *o = f(r)?;
+            }
+        }
+        let mut corrected = [0.0; 4];
+        for c in &mut corrected {
+            *c = f(r)?;
+        }
+        Ok(Expect {
+            index,
+            line,
+            units: if tag & (1 << 5) != 0 {
                 Units::Inch
             } else {
                 Units::Mm
             },
-            keeps_approach: bits & 1 != 0,
-            orig: [f(0), f(1), f(2), f(3)],
-            corrected: [f(4), f(5), f(6), f(7)],
-        }
+            keeps_approach: tag & (1 << 4) != 0,
+            orig,
+            corrected,
+        })
     }
+
+    /// What the first hole is coded against.
+    const START: Expect = Expect {
+        index: 0,
+        line: 0,
+        units: Units::Mm,
+        keeps_approach: false,
+        orig: [0.0; 4],
+        corrected: [0.0; 4],
+    };
+}
+
+/// A zig-zag varint.
+fn varint(to: &mut Vec<u8>, v: i64) {
+    let mut z = ((v << 1) ^ (v >> 63)) as u64;
+    while z >= 0x80 {
+        to.push((z as u8) | 0x80);
+        z >>= 7;
+    }
+    to.push(z as u8);
+}
+
+fn read_varint(r: &mut dyn Read) -> std::io::Result<i64> {
+    let (mut z, mut shift) = (0u64, 0);
+    loop {
+        let mut b = [0u8; 1];
+        r.read_exact(&mut b)?;
+        if shift >= 64 {
+            return Err(std::io::Error::other("a bad varint in the scratch file"));
+        }
+        z |= u64::from(b[0] & 0x7f) << shift;
+        if b[0] < 0x80 {
+            break;
+        }
+        shift += 7;
+    }
+    Ok(((z >> 1) as i64) ^ -((z & 1) as i64))
 }
 
 /// The expectations of every hole, in program order.
 pub(crate) struct Expectations {
     spill: Spill,
     count: usize,
+    /// The last one pushed (the next is coded against it).
+    last: Expect,
     /// The first write error (the scratch file), reported before the read-back.
     error: Option<std::io::Error>,
 }
@@ -87,12 +151,14 @@ impl Expectations {
         Expectations {
             spill: Spill::new(scratch),
             count: 0,
+            last: Expect::START,
             error: None,
         }
     }
 
     pub(crate) fn push(&mut self, e: &Expect) {
-        e.write(self.spill.buf());
+        e.write(&self.last, self.spill.buf());
+        self.last = *e;
         self.count += 1;
         if let Err(err) = self.spill.relieve() {
             self.error.get_or_insert(err);
@@ -112,6 +178,7 @@ impl Expectations {
         Ok(Reader {
             from: Box::new(self.spill.reader()?),
             left: self.count,
+            last: Expect::START,
         })
     }
 }
@@ -120,6 +187,7 @@ impl Expectations {
 pub(crate) struct Reader<'a> {
     from: Box<dyn Read + 'a>,
     left: usize,
+    last: Expect,
 }
 
 impl Reader<'_> {
@@ -129,9 +197,8 @@ impl Reader<'_> {
             return Ok(None);
         }
         self.left -= 1;
-        let mut b = [0u8; Expect::SIZE];
-        self.from.read_exact(&mut b)?;
-        Ok(Some(Expect::read(&b)))
+        self.last = Expect::read(&self.last, &mut self.from)?;
+        Ok(Some(self.last))
     }
 }
 
@@ -144,14 +211,14 @@ mod tests {
         let mut list = Expectations::new(Some(crate::io::spill::scratch_file().unwrap()));
         let make = |i: usize| Expect {
             index: i,
-            line: i as u32 + 3,
+            line: (i as u32 + 3) ^ 5,
             units: if i.is_multiple_of(3) {
                 Units::Inch
             } else {
                 Units::Mm
             },
             keeps_approach: i.is_multiple_of(2),
-            orig: [i as f64, -0.1, 1e300, f64::MIN_POSITIVE],
+            orig: [i as f64, -0.1, 1e300 * (i % 7) as f64, f64::MIN_POSITIVE],
             corrected: [i as f64 + 0.25, -0.0, -4.4795, 7.0],
         };
         let n = 40_000;
