@@ -9,7 +9,10 @@
 //! be corrected entirely in memory. The job the `holecomp correct` command runs, as a
 //! library user writes it: list the holes, load a validated sidecar from memory, fit
 //! the models, correct the program (read back before it is returned) and make the diff a
-//! reviewer reads.
+//! reviewer reads. `correct` keeps the corrected program, every hole's correction and
+//! the patch list in memory; for a large program, [`correct::Job::run`] writes the
+//! program and its diffs into sinks (files) during the walk instead, with memory that
+//! does not grow with the program (`holecomp correct` does that).
 //!
 //! ```
 //! use holecomp::correct::{correct, Models};
