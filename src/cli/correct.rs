@@ -160,15 +160,11 @@ fn print_color(args: &CorrectArgs) -> Color {
     }
 }
 
-/// A scratch file for the job (a large hunk, the read-back's list), with a sentence
-/// for its failure.
+/// A scratch file for the job (a large hunk, the read-back's list); where no temporary
+/// file can be made, memory (the job is the same, only larger).
 fn scratch() -> std::io::Result<Box<dyn holecomp::io::spill::Scratch>> {
-    holecomp::io::spill::scratch_file().map_err(|e| {
-        std::io::Error::other(format!(
-            "cannot make a temporary file for the job: {} (nothing was written)",
-            holecomp::io::reason(&e)
-        ))
-    })
+    holecomp::io::spill::scratch_file()
+        .or_else(|_| Ok(Box::new(std::io::Cursor::new(Vec::new())) as Box<_>))
 }
 
 /// [`plan`], but with `capture` the diagnostics of a refused program are appended to
