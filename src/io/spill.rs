@@ -65,9 +65,14 @@ impl Spill {
             if let Some(store) = &mut self.store {
                 store.flush()?;
                 store.seek(SeekFrom::Start(0))?;
-                let copied = std::io::copy(&mut (&mut *store).take(self.spilled), to)?;
-                if copied != self.spilled {
-                    return Err(std::io::Error::other("the scratch file was cut short"));
+                // In large pieces (a dense program's hunk is most of its diff).
+                let mut piece = vec![0u8; 1 << 18];
+                let mut left = self.spilled;
+                while left > 0 {
+                    let n = piece.len().min(left as usize);
+                    store.read_exact(&mut piece[..n])?;
+                    to.write_all(&piece[..n])?;
+                    left -= n as u64;
                 }
                 store.seek(SeekFrom::Start(0))?;
             }
