@@ -61,29 +61,32 @@ impl Expect {
         }
     }
 
-    /// Reads one record written by [`Expect::write`] after `prev`.
-    fn read(prev: &Expect, r: &mut dyn Read) -> std::io::Result<Expect> {
-        let mut b = [0u8; 1];
-        r.read_exact(&mut b)?;
-        let tag = b[0];
-        let index = (prev.index as i64 + read_varint(r)?) as usize;
-        let line = (i64::from(prev.line) + read_varint(r)?) as u32;
-        let f = |r: &mut dyn Read| -> std::io::Result<f64> {
-            let mut w = [0u8; 8];
-            r.read_exact(&mut w)?;
-            Ok(f64::from_le_bytes(w))
+    /// The longest record: tag, two varints, eight coordinates.
+    const MAX: usize = 1 + 10 + 10 + 8 * 8;
+
+    /// Decodes one record written by [`Expect::write`] after `prev` from the start of
+    /// `b`; returns it and its length. `None`: `b` is cut short.
+    fn read(prev: &Expect, b: &[u8]) -> Option<(Expect, usize)> {
+        let tag = *b.first()?;
+        let mut at = 1;
+        let index = (prev.index as i64 + read_varint(b, &mut at)?) as usize;
+        let line = (i64::from(prev.line) + read_varint(b, &mut at)?) as u32;
+        let mut f = || -> Option<f64> {
+            let w: [u8; 8] = b.get(at..at + 8)?.try_into().ok()?;
+            at += 8;
+            Some(f64::from_le_bytes(w))
         };
         let mut orig = prev.orig;
         for (k, o) in orig.iter_mut().enumerate() {
             if tag & (1 << k) == 0 {
-                *o = f(r)?;
+                *o = f()?;
             }
         }
         let mut corrected = [0.0; 4];
         for c in &mut corrected {
-            *c = f(r)?;
+            *c = f()?;
         }
-        Ok(Expect {
+        let e = Expect {
             index,
             line,
             units: if tag & (1 << 5) != 0 {
@@ -94,7 +97,8 @@ impl Expect {
             keeps_approach: tag & (1 << 4) != 0,
             orig,
             corrected,
-        })
+        };
+        Some((e, at))
     }
 
     /// What the first hole is coded against.
@@ -118,21 +122,21 @@ fn varint(to: &mut Vec<u8>, v: i64) {
     to.push(z as u8);
 }
 
-fn read_varint(r: &mut dyn Read) -> std::io::Result<i64> {
+fn read_varint(b: &[u8], at: &mut usize) -> Option<i64> {
     let (mut z, mut shift) = (0u64, 0);
     loop {
-        let mut b = [0u8; 1];
-        r.read_exact(&mut b)?;
+        let byte = *b.get(*at)?;
+        *at += 1;
         if shift >= 64 {
-            return Err(std::io::Error::other("a bad varint in the scratch file"));
+            return None;
         }
-        z |= u64::from(b[0] & 0x7f) << shift;
-        if b[0] < 0x80 {
+        z |= u64::from(byte & 0x7f) << shift;
+        if byte < 0x80 {
             break;
         }
         shift += 7;
     }
-    Ok(((z >> 1) as i64) ^ -((z & 1) as i64))
+    Some(((z >> 1) as i64) ^ -((z & 1) as i64))
 }
 
 /// The expectations of every hole, in program order.
@@ -179,6 +183,9 @@ impl Expectations {
             from: Box::new(self.spill.reader()?),
             left: self.count,
             last: Expect::START,
+            buf: vec![0; 1 << 16],
+            at: 0,
+            end: 0,
         })
     }
 }
@@ -188,6 +195,10 @@ pub(crate) struct Reader<'a> {
     from: Box<dyn Read + 'a>,
     left: usize,
     last: Expect,
+    /// Read ahead: `buf[at..end]` is not decoded yet.
+    buf: Vec<u8>,
+    at: usize,
+    end: usize,
 }
 
 impl Reader<'_> {
@@ -197,8 +208,24 @@ impl Reader<'_> {
             return Ok(None);
         }
         self.left -= 1;
-        self.last = Expect::read(&self.last, &mut self.from)?;
-        Ok(Some(self.last))
+        if self.end - self.at < Expect::MAX {
+            self.buf.copy_within(self.at..self.end, 0);
+            self.end -= self.at;
+            self.at = 0;
+            while self.end < self.buf.len() {
+                match self.from.read(&mut self.buf[self.end..]) {
+                    Ok(0) => break,
+                    Ok(n) => self.end += n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => return Err(e),
+                }
+            }
+        }
+        let (e, n) = Expect::read(&self.last, &self.buf[self.at..self.end])
+            .ok_or_else(|| std::io::Error::other("the scratch file was cut short"))?;
+        self.at += n;
+        self.last = e;
+        Ok(Some(e))
     }
 }
 

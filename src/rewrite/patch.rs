@@ -131,15 +131,8 @@ impl Pending {
     /// Emits, in order, every patch that starts before `mark` (no later patch may touch
     /// the bytes before it), and forgets them.
     pub(crate) fn flush_below(&mut self, mark: usize, to: &mut dyn Emit) {
-        let mut k = 0;
-        while k < self.items.len() {
-            if self.items[k].range.start < mark {
-                let item = self.items.swap_remove(k);
-                self.out.push(item);
-            } else {
-                k += 1;
-            }
-        }
+        self.out
+            .extend(self.items.extract_if(.., |i| i.range.start < mark));
         self.emit_out(to);
     }
 
@@ -153,15 +146,17 @@ impl Pending {
         if self.out.is_empty() {
             return;
         }
-        self.out
-            .sort_unstable_by_key(|i| order_key(&i.range, i.seq));
+        // Mostly in order already (a block's patches come in order).
+        if !self.out.is_sorted_by_key(|i| order_key(&i.range, i.seq)) {
+            self.out
+                .sort_unstable_by_key(|i| order_key(&i.range, i.seq));
+        }
         for i in &self.out {
             to.patch(i.range.clone(), &self.arena[i.text.clone()]);
         }
         self.out.clear();
         // The arena keeps only the texts still waiting (few: the current block's and
         // a positioning block's).
-        self.items.sort_unstable_by_key(|i| i.seq);
         let mut kept = std::mem::take(&mut self.spare);
         kept.clear();
         for i in &mut self.items {

@@ -10,7 +10,22 @@
 
 /// One unit of a resolution of `decimals` digits after the point (0.001 for 3).
 pub fn unit(decimals: usize) -> f64 {
-    10f64.powi(-(decimals as i32))
+    // `powi` of a negative exponent is 1 / 10^d with 10^d exact, that is the correctly
+    // rounded 10^-d, which the literals are: a table, as every check of every hole asks.
+    const UNIT: [f64; 10] = [1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
+    match UNIT.get(decimals) {
+        Some(u) => *u,
+        None => 10f64.powi(-(decimals as i32)),
+    }
+}
+
+/// 10^d, exact for d up to 22.
+fn pow10(d: usize) -> f64 {
+    const POW: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
+    match POW.get(d) {
+        Some(p) => *p,
+        None => 10f64.powi(d as i32),
+    }
 }
 
 /// Half a unit: the largest error that rounding to the resolution makes.
@@ -38,7 +53,7 @@ pub fn decimals_of(v: f64, min: usize) -> Option<usize> {
     // Whether `v` is a d-digit decimal needs no exact rounding (no tie matters), so it is
     // computed, not formatted: this runs for every inherited word of every hole.
     (min..=min + 3).find(|&d| {
-        let s = 10f64.powi(d as i32);
+        let s = pow10(d);
         same_value((v * s).round() / s, v, min)
     })
 }
@@ -82,6 +97,14 @@ pub fn within_half_unit(actual: f64, target: f64, decimals: usize) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_unit_table_is_what_powi_computes() {
+        for d in 0..14 {
+            assert_eq!(unit(d).to_bits(), 10f64.powi(-(d as i32)).to_bits(), "{d}");
+            assert_eq!(pow10(d).to_bits(), 10f64.powi(d as i32).to_bits(), "{d}");
+        }
+    }
 
     #[test]
     fn the_hair_that_refused_a_million_holes() {
