@@ -180,18 +180,17 @@ pub fn run(args: &VerifyArgs) -> Result<i32, Failure> {
     args.read.apply(&mut d);
     let models =
         Models::fit(&side).map_err(|e| not(format!("the models cannot be fitted: {e}")))?;
-    let again = if holecomp::heidenhain::is_klartext(&d) {
-        // A Klartext program with the point tables beside it, or a point table.
-        let front = super::klartext_front(&original, &src, &d);
-        job::Job {
-            front: Some(front.as_ref()),
-            force: true,
-            ..job::Job::new(&d, &side, &models)
-        }
-        .in_memory(&src)
-    } else {
-        job::correct(&src, &d, &side, &models, true)
+    // A Klartext program with the point tables beside it, or a point table.
+    let klartext =
+        holecomp::heidenhain::is_klartext(&d).then(|| super::klartext_front(&original, &src, &d));
+    // The holes and patches are kept only for the reports.
+    let again = job::Job {
+        front: klartext.as_deref(),
+        force: true,
+        records: !args.report.is_empty(),
+        ..job::Job::new(&d, &side, &models)
     }
+    .in_memory(&src)
     .map_err(|e| not(format!("recomputing the correction was refused: {e}")))?;
     if let Some(diff) = first_difference(&corrected, &again.output) {
         if table {
