@@ -16,7 +16,7 @@ pub fn scratch_file() -> std::io::Result<Box<dyn Scratch>> {
 }
 
 /// Bytes appended in memory, moved to the store whenever they pass [`Spill::LIMIT`].
-pub struct Spill {
+pub(crate) struct Spill {
     buf: Vec<u8>,
     store: Option<Box<dyn Scratch>>,
     /// Bytes in the store (from its start).
@@ -39,11 +39,6 @@ impl Spill {
     /// The in-memory end, to append to.
     pub fn buf(&mut self) -> &mut Vec<u8> {
         &mut self.buf
-    }
-
-    /// Whether nothing is held.
-    pub fn is_empty(&self) -> bool {
-        self.buf.is_empty() && self.spilled == 0
     }
 
     /// Moves the buffer to the store when it has passed the limit.
@@ -122,7 +117,9 @@ mod tests {
             let mut drained = Vec::new();
             s.drain_to(&mut drained).unwrap();
             assert_eq!(drained, want);
-            assert!(s.is_empty());
+            let mut left = Vec::new();
+            s.reader().unwrap().read_to_end(&mut left).unwrap();
+            assert!(left.is_empty());
             s.buf().extend_from_slice(b"again");
             let mut d = Vec::new();
             s.drain_to(&mut d).unwrap();

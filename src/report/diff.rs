@@ -152,7 +152,7 @@ struct Hunk {
 /// counts in a buffer that spills into `scratch` once it is large, so a dense program's
 /// one giant hunk does not stay in memory. Write errors are kept and returned by
 /// [`Stream::finish`].
-pub struct Stream<'s, 'w> {
+pub(crate) struct Stream<'s, 'w> {
     old: &'s [u8],
     to: &'w mut dyn Write,
     names: Option<(String, String)>,
