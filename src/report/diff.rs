@@ -349,7 +349,12 @@ impl<'s, 'w> Stream<'s, 'w> {
         let olds = hi + 1 - lo;
         let news = count_lines(new);
         self.shift += news as isize - olds as isize;
-        let o = &old[bytes.start..self.end_of_line(bytes.start).min(bytes.end)];
+        // The first old line (the whole run when it is one line).
+        let o = if olds == 1 {
+            &old[bytes.clone()]
+        } else {
+            &old[bytes.start..self.end_of_line(bytes.start).min(bytes.end)]
+        };
         let single = olds == 1 && o.ends_with(b"\n");
         let buf = self.body.buf();
         if single && new.starts_with(o) {
