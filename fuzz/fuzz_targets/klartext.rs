@@ -6,7 +6,7 @@
 #![no_main]
 mod common;
 
-use holecomp::correct::{correct_with, FrontEnd, Refusal};
+use holecomp::correct::{FrontEnd, Job, Refusal};
 use holecomp::heidenhain::{lex, PointTable, Program};
 use libfuzzer_sys::fuzz_target;
 
@@ -25,7 +25,12 @@ fuzz_target!(|data: &[u8]| {
         Box::new(PointTable::default()),
     ];
     for fe in &fronts {
-        match correct_with(data, common::klartext(), fe.as_ref(), side, models, true) {
+        let job = Job {
+            front: Some(fe.as_ref()),
+            force: true,
+            ..Job::new(common::klartext(), side, models)
+        };
+        match job.in_memory(data) {
             Ok(c) => {
                 let (holes, diags) = fe.holes(&c.output);
                 assert!(!diags
