@@ -13,7 +13,7 @@ mod state;
 mod words;
 
 use crate::dialect::{code_name, Code, CodeName, Dialect};
-use crate::syntax::{lex_line_numbers, Diagnostic, Number, Token, TokenKind};
+use crate::syntax::{lex_line_words, Diagnostic, Kinds, Number, Token, TokenKind, WordSink};
 use crate::units::Units;
 use serde::Serialize;
 use state::Interp;
@@ -105,6 +105,19 @@ pub struct Word {
     pub tok: usize,
     /// Its value, when it is a literal number.
     pub num: Option<Number>,
+}
+
+/// The lexer hands each word of a block straight to the block's word buffer.
+impl WordSink for Vec<Word> {
+    const VALUES: bool = true;
+    #[inline]
+    fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
+        self.push(Word {
+            letter: letter.to_ascii_uppercase(),
+            tok,
+            num,
+        });
+    }
 }
 
 /// The motion modes of the interpreter.
@@ -333,8 +346,10 @@ impl Block<'_> {
 struct Buffers {
     tokens: Vec<Token>,
     lex_diags: Vec<Diagnostic>,
-    numbers: Vec<(usize, Number)>,
+    /// The block's words, as the lexer found them (then checked).
     words: Vec<Word>,
+    /// The kinds of the block's tokens.
+    kinds: Kinds,
     holes: Vec<DrillPoint>,
 }
 
@@ -343,10 +358,10 @@ pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
     let mut it = Interp::new(dialect);
     let mut buf = Buffers {
         tokens: Vec::with_capacity(32),
-        numbers: Vec::with_capacity(16),
         words: Vec::with_capacity(16),
         holes: Vec::with_capacity(4),
         lex_diags: Vec::new(),
+        kinds: Kinds::default(),
     };
     let mut pos = 0;
     let mut line = 0u32;
@@ -355,22 +370,21 @@ pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
         line += 1;
         buf.tokens.clear();
         buf.lex_diags.clear();
-        buf.numbers.clear();
+        buf.words.clear();
         let start = pos;
-        pos = lex_line_numbers(
+        (pos, buf.kinds) = lex_line_words(
             src,
             pos,
             &dialect.lex,
             &mut buf.tokens,
             &mut buf.lex_diags,
-            Some(&mut buf.numbers),
+            &mut buf.words,
         );
         outcome.blocks += 1;
         if it.ended {
             continue;
         }
         it.diags.append(&mut buf.lex_diags);
-        buf.words.clear();
         buf.holes.clear();
         it.block(src, start, line, &mut buf, obs);
         if it.ended && outcome.ended_at.is_none() {
@@ -417,6 +431,9 @@ impl Interp<'_> {
         obs: &mut impl Observer,
     ) {
         let tokens = &buf.tokens[..];
+        if !buf.kinds.significant() {
+            return;
+        }
         let significant = tokens.iter().position(|t| {
             !matches!(
                 t.kind,
@@ -431,9 +448,9 @@ impl Interp<'_> {
             return;
         }
         let block_delete = tokens[first].kind == TokenKind::BlockDelete;
-        let assignment = tokens.iter().any(|t| t.kind == TokenKind::Assign);
-        // The lexer scanned each numeric word's value already, in token order.
-        let calls = self.gather(src, tokens, &buf.numbers, &mut buf.words, assignment);
+        let assignment = buf.kinds.has(TokenKind::Assign);
+        // The lexer put each word with its value in `buf.words` already.
+        let calls = self.gather(src, tokens, buf.kinds, &buf.words, assignment);
         if assignment {
             // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric words that
             // would use it are refused where they stand.

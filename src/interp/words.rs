@@ -5,7 +5,7 @@
 use super::state::Interp;
 use super::{Lossy, Motion, Word};
 use crate::dialect::{code_of, Code, IntegerCoordinates};
-use crate::syntax::{Number, Token, TokenKind};
+use crate::syntax::{Kinds, Number, Token, TokenKind};
 use crate::units::Units;
 
 /// A Sinumerik drilling call written in a block.
@@ -99,38 +99,34 @@ impl Context {
 }
 
 impl Interp<'_> {
-    /// Gathers the address words of a block into `words` (each with the number the lexer
-    /// scanned, `numbers` being in token order) and judges the tokens that are not
-    /// words: identifiers, drilling calls, o-words and values outside a word.
+    /// Judges the tokens of a block that are not words (its `words` the lexer found
+    /// already): identifiers, drilling calls, o-words and values outside a word.
+    /// `kinds` says which kinds of token the block has, so a block of words alone is
+    /// not walked again.
     pub(super) fn gather(
         &mut self,
         src: &[u8],
         tokens: &[Token],
-        numbers: &[(usize, Number)],
-        words: &mut Vec<Word>,
+        kinds: Kinds,
+        words: &[Word],
         assignment: bool,
     ) -> Calls {
         let mut calls = Calls::default();
-        let mut next = 0;
+        if !words.is_empty() {
+            self.seen_content = true;
+        }
+        if !kinds.any(&[
+            TokenKind::Ident,
+            TokenKind::OWord,
+            TokenKind::Param,
+            TokenKind::Expr,
+            TokenKind::Number,
+        ]) {
+            return calls;
+        }
         for (ti, t) in tokens.iter().enumerate() {
             let r = t.range();
             match t.kind {
-                TokenKind::Word => {
-                    self.seen_content = true;
-                    let letter = src[r.start].to_ascii_uppercase();
-                    let num = match numbers.get(next) {
-                        Some(&(at, n)) if at == ti => {
-                            next += 1;
-                            Some(n)
-                        }
-                        _ => None,
-                    };
-                    words.push(Word {
-                        letter,
-                        tok: ti,
-                        num,
-                    });
-                }
                 TokenKind::Ident => {
                     self.seen_content = true;
                     self.ident(src, tokens, ti, &mut calls);

@@ -319,19 +319,68 @@ fn memchr_newline(s: &[u8]) -> Option<usize> {
     memchr::memchr2(b'\n', b'\r', s)
 }
 
-struct Lexer<'a, 'b> {
+/// Receives each word of a block as the lexer finds it: the interpreter's word buffer,
+/// so a number goes from the digit loop to the block's words in one store.
+pub(crate) trait WordSink {
+    /// Whether the values are wanted (else a number is only delimited).
+    const VALUES: bool;
+    /// A word: the index of its token, its letter as written, its value when it is a
+    /// literal number (and [`WordSink::VALUES`] is set).
+    fn word(&mut self, tok: usize, letter: u8, num: Option<Number>);
+}
+
+/// Wants no words ([`lex_line`]).
+struct NoWords;
+
+impl WordSink for NoWords {
+    const VALUES: bool = false;
+    #[inline]
+    fn word(&mut self, _: usize, _: u8, _: Option<Number>) {}
+}
+
+/// The kinds of the tokens of one block, as a set (bit `1 << kind as u32`), so the
+/// interpreter asks "is there an assignment, an identifier, anything at all?" without
+/// walking the tokens again.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Kinds(u32);
+
+impl Kinds {
+    /// Whether a token of `kind` is in the block.
+    pub(crate) fn has(self, kind: TokenKind) -> bool {
+        self.0 & (1 << kind as u32) != 0
+    }
+
+    /// Whether a token of any of `kinds` is in the block.
+    pub(crate) fn any(self, kinds: &[TokenKind]) -> bool {
+        kinds.iter().any(|k| self.has(*k))
+    }
+
+    /// Whether the block has a token other than spaces, comments and its line end.
+    pub(crate) fn significant(self) -> bool {
+        let blank = (1 << TokenKind::Space as u32)
+            | (1 << TokenKind::Comment as u32)
+            | (1 << TokenKind::Newline as u32);
+        self.0 & !blank != 0
+    }
+}
+
+struct Lexer<'a, 'b, W> {
     src: &'a [u8],
     end: usize,
     opts: &'a LexOptions,
     tokens: &'b mut Vec<Token>,
     diags: &'b mut Vec<Diagnostic>,
-    /// Where to hand over the value of each numeric word (token index, number), so the
-    /// interpreter need not scan it again.
-    numbers: Option<&'b mut Vec<(usize, Number)>>,
+    /// Where each word goes as it is found, with its value, so the interpreter need not
+    /// scan it again.
+    words: &'b mut W,
+    /// The kinds of the tokens pushed.
+    kinds: u32,
 }
 
-impl Lexer<'_, '_> {
+impl<W: WordSink> Lexer<'_, '_, W> {
+    #[inline]
     fn push(&mut self, kind: TokenKind, start: usize, end: usize) {
+        self.kinds |= 1 << kind as u32;
         if kind == TokenKind::Error {
             if let Some(last) = self.tokens.last_mut() {
                 if last.kind == TokenKind::Error && last.end as usize == start {
@@ -396,13 +445,7 @@ impl Lexer<'_, '_> {
             b'#' => Some((self.param_end(i), None)),
             b'[' => self.balanced(i, b'[', b']').map(|e| (e, None)),
             b'0'..=b'9' | b'.' | b'+' | b'-' => {
-                let n = scan_number(
-                    src,
-                    i,
-                    self.end,
-                    self.opts.spaces_in_words,
-                    self.numbers.is_some(),
-                )?;
+                let n = scan_number(src, i, self.end, self.opts.spaces_in_words, W::VALUES)?;
                 Some((n.end as usize, Some(n)))
             }
             b'=' if self.opts.assign_words && i == letter_at + 1 => {
@@ -424,9 +467,7 @@ impl Lexer<'_, '_> {
                 if j == i + 1 {
                     None
                 } else {
-                    let n = self
-                        .numbers
-                        .is_some()
+                    let n = W::VALUES
                         .then(|| number_at(src, i + 1, j, false).filter(|n| n.end as usize == j))
                         .flatten();
                     Some((j, n))
@@ -563,7 +604,7 @@ impl Lexer<'_, '_> {
                         Some((e, n)) => {
                             i = e;
                             self.push(TokenKind::Word, start, i);
-                            self.hand_over_number(n);
+                            self.hand_over(b, n);
                         }
                         None => {
                             i += 1;
@@ -657,7 +698,7 @@ impl Lexer<'_, '_> {
                         i = e;
                     } else {
                         self.push(TokenKind::Word, start, i);
-                        self.hand_over_number(n);
+                        self.hand_over(b, n);
                     }
                 }
                 None => {
@@ -674,12 +715,10 @@ impl Lexer<'_, '_> {
         i
     }
 
-    /// Gives the value of the word just pushed to the caller that asked for numbers.
+    /// Gives the word just pushed (its letter `letter`, its value `n`) to the sink.
     #[inline]
-    fn hand_over_number(&mut self, n: Option<Number>) {
-        if let (Some(nums), Some(n)) = (self.numbers.as_mut(), n) {
-            nums.push((self.tokens.len() - 1, n));
-        }
+    fn hand_over(&mut self, letter: u8, n: Option<Number>) {
+        self.words.word(self.tokens.len() - 1, letter, n);
     }
 
     fn malformed_end(&self, mut i: usize) -> usize {
@@ -715,19 +754,21 @@ pub fn lex_line(
     tokens: &mut Vec<Token>,
     diags: &mut Vec<Diagnostic>,
 ) -> usize {
-    lex_line_numbers(src, pos, opts, tokens, diags, None)
+    lex_line_words(src, pos, opts, tokens, diags, &mut NoWords).0
 }
 
-/// [`lex_line`], also handing over the value of every numeric word as (index of its
-/// token in `tokens`, number), so the interpreter scans each number once.
-pub fn lex_line_numbers<'b>(
+/// [`lex_line`], also handing every word to `words` as it is found (with its value,
+/// when the sink wants values), so the interpreter scans each number once. Returns the
+/// offset of the next block and the kinds of the block's tokens.
+#[inline]
+pub(crate) fn lex_line_words<W: WordSink>(
     src: &[u8],
     pos: usize,
     opts: &LexOptions,
-    tokens: &'b mut Vec<Token>,
-    diags: &'b mut Vec<Diagnostic>,
-    numbers: Option<&'b mut Vec<(usize, Number)>>,
-) -> usize {
+    tokens: &mut Vec<Token>,
+    diags: &mut Vec<Diagnostic>,
+    words: &mut W,
+) -> (usize, Kinds) {
     let end = line_end(src, pos);
     let mut lx = Lexer {
         src,
@@ -735,10 +776,11 @@ pub fn lex_line_numbers<'b>(
         opts,
         tokens,
         diags,
-        numbers,
+        words,
+        kinds: 0,
     };
     lx.run(pos);
-    if end < src.len() {
+    let next = if end < src.len() {
         let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
             2
         } else {
@@ -748,7 +790,8 @@ pub fn lex_line_numbers<'b>(
         end + nl
     } else {
         end
-    }
+    };
+    (next, Kinds(lx.kinds))
 }
 
 #[cfg(test)]

@@ -11,7 +11,8 @@ pub mod diagnostic;
 mod lexer;
 
 pub use diagnostic::{Diagnostic, Severity};
-pub use lexer::{lex_line, lex_line_numbers, number_at, LexOptions, Number};
+pub use lexer::{lex_line, number_at, LexOptions, Number};
+pub(crate) use lexer::{lex_line_words, Kinds, WordSink};
 
 use std::ops::Range;
 
