@@ -499,9 +499,10 @@ impl<W: WordSink> Lexer<'_, '_, W> {
         j
     }
 
-    fn run(&mut self, mut i: usize) {
+    /// The general lexer, from `i` to the line end; `at_block_start`: no token but
+    /// spaces stands before `i` in the block.
+    fn run(&mut self, mut i: usize, mut at_block_start: bool) {
         let src = self.src;
-        let mut at_block_start = true;
         while i < self.end {
             let b = src[i];
             let start = i;
@@ -721,6 +722,78 @@ impl<W: WordSink> Lexer<'_, '_, W> {
         self.words.word(self.tokens.len() - 1, letter, n);
     }
 
+    /// The usual shape of a block in one pass, without first finding its line end:
+    /// address words with literal numbers (`X12.5`), spaces, `( )` and `;` comments and
+    /// the line end, pushed as the general lexer pushes them. At the first byte that
+    /// could mean anything else (another token, an error, a number with spaces inside,
+    /// a value after a space) it stops at that token's start: `Err(i)` with `i` where
+    /// the general lexer goes on (the tokens before it are the ones it would have made,
+    /// for it looks at nothing before a token but whether one stood there). `Ok(next)`
+    /// when the block is done, `next` being the offset of the next block.
+    #[inline]
+    fn fast(&mut self, pos: usize) -> Result<usize, usize> {
+        let src = self.src;
+        let n = src.len();
+        let mut i = pos;
+        while i < n {
+            let b = src[i];
+            let start = i;
+            match b {
+                b' ' | b'\t' => {
+                    i = run_end(src, i, n, is_space);
+                    self.push(TokenKind::Space, start, i);
+                }
+                b'\n' => {
+                    self.push(TokenKind::Newline, start, i + 1);
+                    return Ok(i + 1);
+                }
+                b'\r' => {
+                    let nl = if src.get(i + 1) == Some(&b'\n') { 2 } else { 1 };
+                    self.push(TokenKind::Newline, start, i + nl);
+                    return Ok(i + nl);
+                }
+                b'(' if self.opts.paren_comments => {
+                    match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
+                        Some(k) if src[i + k] == b')' => {
+                            i += k + 1;
+                            self.push(TokenKind::Comment, start, i);
+                        }
+                        _ => return Err(start),
+                    }
+                }
+                b';' if self.opts.semicolon_comments => {
+                    i = line_end(src, i);
+                    self.push(TokenKind::Comment, start, i);
+                }
+                _ if b.is_ascii_alphabetic() => {
+                    // One letter and a number right after it; `o` words and letters
+                    // followed by anything else go the general way.
+                    let Some(&v) = src.get(i + 1) else {
+                        return Err(start);
+                    };
+                    if !(v.is_ascii_digit() || v == b'.' || v == b'+' || v == b'-')
+                        || (self.opts.o_words && (b == b'o' || b == b'O'))
+                    {
+                        return Err(start);
+                    }
+                    let Some(num) =
+                        scan_number(src, i + 1, n, self.opts.spaces_in_words, W::VALUES)
+                    else {
+                        return Err(start);
+                    };
+                    i = num.end as usize;
+                    if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
+                        return Err(start);
+                    }
+                    self.push(TokenKind::Word, start, i);
+                    self.hand_over(b, Some(num));
+                }
+                _ => return Err(start),
+            }
+        }
+        Ok(n)
+    }
+
     fn malformed_end(&self, mut i: usize) -> usize {
         while i < self.end && (self.src[i] == b'.' || self.src[i].is_ascii_digit()) {
             i += 1;
@@ -769,17 +842,26 @@ pub(crate) fn lex_line_words<W: WordSink>(
     diags: &mut Vec<Diagnostic>,
     words: &mut W,
 ) -> (usize, Kinds) {
-    let end = line_end(src, pos);
     let mut lx = Lexer {
         src,
-        end,
+        end: src.len(),
         opts,
         tokens,
         diags,
         words,
         kinds: 0,
     };
-    lx.run(pos);
+    let first = lx.tokens.len();
+    let at = match lx.fast(pos) {
+        Ok(next) => return (next, Kinds(lx.kinds)),
+        Err(at) => at,
+    };
+    let end = line_end(src, at);
+    lx.end = end;
+    let at_block_start = lx.tokens[first..]
+        .iter()
+        .all(|t| t.kind == TokenKind::Space);
+    lx.run(at, at_block_start);
     let next = if end < src.len() {
         let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
             2
@@ -797,6 +879,163 @@ pub(crate) fn lex_line_words<W: WordSink>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Collects the words for the tests.
+    impl WordSink for Vec<(usize, u8, Option<Number>)> {
+        const VALUES: bool = true;
+        fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
+            self.push((tok, letter, num));
+        }
+    }
+
+    /// Lexed words, for comparing: token index, letter and the number's bits.
+    type Words = Vec<(usize, u8, Option<Number>)>;
+
+    /// Every block of `src` by the general lexer alone (no fast path).
+    fn general(src: &[u8], opts: &LexOptions) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>) {
+        let (mut tokens, mut diags, mut words, mut kinds) = (vec![], vec![], vec![], vec![]);
+        let mut pos = 0;
+        while pos < src.len() {
+            let end = line_end(src, pos);
+            let mut lx = Lexer {
+                src,
+                end,
+                opts,
+                tokens: &mut tokens,
+                diags: &mut diags,
+                words: &mut words,
+                kinds: 0,
+            };
+            lx.run(pos, true);
+            pos = if end < src.len() {
+                let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
+                    2
+                } else {
+                    1
+                };
+                lx.push(TokenKind::Newline, end, end + nl);
+                end + nl
+            } else {
+                end
+            };
+            kinds.push(lx.kinds);
+        }
+        (tokens, diags, words, kinds)
+    }
+
+    /// Every block of `src` as the interpreter lexes it (fast path first).
+    fn fused(src: &[u8], opts: &LexOptions) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>) {
+        let (mut tokens, mut diags, mut words, mut kinds) = (vec![], vec![], vec![], vec![]);
+        let mut pos = 0;
+        while pos < src.len() {
+            let (next, k) = lex_line_words(src, pos, opts, &mut tokens, &mut diags, &mut words);
+            kinds.push(k.0);
+            pos = next;
+        }
+        (tokens, diags, words, kinds)
+    }
+
+    /// The one-pass path for the usual block makes exactly the tokens, words, values,
+    /// diagnostics and kinds the general lexer makes, on random programs of the bytes
+    /// that decide between them, in every lexical choice of the dialects.
+    #[test]
+    fn the_fast_block_path_agrees_with_the_general_lexer() {
+        let alphabet: &[&[u8]] = &[
+            b"X",
+            b"y",
+            b"O",
+            b"o",
+            b"G",
+            b"N",
+            b"1",
+            b"25",
+            b"0",
+            b".",
+            b"-",
+            b"+",
+            b" ",
+            b"\t",
+            b"(",
+            b")",
+            b";",
+            b"\n",
+            b"\r",
+            b"\r\n",
+            b"%",
+            b"/",
+            b"#",
+            b"[",
+            b"]",
+            b"=",
+            b"@",
+            b"_",
+            b"\xe9",
+            b"12345678901234567",
+            b"MCALL",
+            b"X12.5",
+            b"Y-.5 ",
+            b"Z1.",
+        ];
+        let options = [
+            LexOptions::default(),
+            LexOptions {
+                spaces_in_words: false,
+                ..LexOptions::default()
+            },
+            LexOptions {
+                paren_comments: false,
+                assign_words: true,
+                spaces_in_words: false,
+                ..LexOptions::default()
+            },
+            LexOptions {
+                o_words: true,
+                semicolon_comments: false,
+                ..LexOptions::default()
+            },
+        ];
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for case in 0..40_000 {
+            let len = (next() % 24) as usize;
+            let src: Vec<u8> = (0..len)
+                .flat_map(|_| {
+                    alphabet[(next() % alphabet.len() as u64) as usize]
+                        .iter()
+                        .copied()
+                })
+                .collect();
+            let opts = &options[case % options.len()];
+            let (gt, gd, gw, gk) = general(&src, opts);
+            let (ft, fd, fw, fk) = fused(&src, opts);
+            let shown = String::from_utf8_lossy(&src);
+            assert_eq!(ft, gt, "tokens of {shown:?} with {opts:?}");
+            assert_eq!(fk, gk, "kinds of {shown:?} with {opts:?}");
+            assert_eq!(fw.len(), gw.len(), "words of {shown:?}");
+            for (f, g) in fw.iter().zip(&gw) {
+                let same_num = match (f.2, g.2) {
+                    (Some(a), Some(b)) => {
+                        a.range() == b.range()
+                            && a.form == b.form
+                            && a.value.to_bits() == b.value.to_bits()
+                    }
+                    (a, b) => a.is_none() && b.is_none(),
+                };
+                assert!(
+                    f.0 == g.0 && f.1 == g.1 && same_num,
+                    "word {f:?} vs {g:?} of {shown:?}"
+                );
+            }
+            let fd: Vec<_> = fd.iter().map(|d| format!("{d:?}")).collect();
+            let gd: Vec<_> = gd.iter().map(|d| format!("{d:?}")).collect();
+            assert_eq!(fd, gd, "diagnostics of {shown:?} with {opts:?}");
+        }
+    }
 
     /// The two-loop path and the byte-by-byte path read every number alike: the same
     /// end, value and form, on random runs of signs, digits, points, spaces and letters.
