@@ -6,7 +6,7 @@
 //! `parse` (the lossless token tree), `check` (what `holecomp check` does after reading
 //! the file: interpret with an observer that keeps nothing, render the diagnostics),
 //! `holes` (interpret and keep the drill points), `holes-csv` (`holes --format csv`: the
-//! drill points and their CSV listing), `rewrite` (the identity rewrite: no patch, so
+//! CSV listing written as the holes are found, as the command does), `rewrite` (the identity rewrite: no patch, so
 //! number formatting is not measured) and `correct` (the 1000 x 1000 grid of
 //! `benches/support/grid.rs`, 5 mm pitch, four-corner bilinear sidecar, every hole moved:
 //! fit, rewrite, read-back and the `.diff` report; its input is the grid program, about
@@ -155,10 +155,9 @@ fn phase(name: &str, src: &[u8], d: &Dialect) -> usize {
             holes.len()
         }
         "holes-csv" => {
-            let (holes, out) = interp::holes(src, d);
+            // As `holes --format csv` does: the rows written as the holes are found.
+            let (text, out) = holecomp::report::listing::csv(src, d);
             assert!(!out.has_errors());
-            let text =
-                holecomp::report::listing::holes(&holes, d, holecomp::report::listing::Format::Csv);
             text.len()
         }
         "run" => {

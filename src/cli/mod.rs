@@ -462,7 +462,15 @@ fn holes(
     let src = read_program(path)?;
     let mut d = dialect_for(path, dialect)?;
     read.apply(&mut d);
-    let (holes, diagnostics) = program_holes(path, &src, &d);
+    // A word-address program's CSV is written as its holes are found (no list kept).
+    let streamed = matches!(format, HolesFormat::Csv) && !holecomp::heidenhain::is_klartext(&d);
+    let (holes, listed, diagnostics) = if streamed {
+        let (text, out) = holecomp::report::listing::csv(&src, &d);
+        (Vec::new(), Some(text), out.diagnostics)
+    } else {
+        let (holes, diagnostics) = program_holes(path, &src, &d);
+        (holes, None, diagnostics)
+    };
     let errors = diagnostics
         .iter()
         .any(|g| g.severity == holecomp::syntax::Severity::Error);
@@ -473,15 +481,17 @@ fn holes(
             path.display()
         )));
     }
-    let text = holecomp::report::listing::holes(
-        &holes,
-        &d,
-        match format {
-            HolesFormat::Table => holecomp::report::listing::Format::Table,
-            HolesFormat::Csv => holecomp::report::listing::Format::Csv,
-            HolesFormat::Json => holecomp::report::listing::Format::Json,
-        },
-    );
+    let text = listed.unwrap_or_else(|| {
+        holecomp::report::listing::holes(
+            &holes,
+            &d,
+            match format {
+                HolesFormat::Table => holecomp::report::listing::Format::Table,
+                HolesFormat::Csv => holecomp::report::listing::Format::Csv,
+                HolesFormat::Json => holecomp::report::listing::Format::Json,
+            },
+        )
+    });
     print_diagnostics(path, &src, &diagnostics);
     to_stdout(text.as_bytes(), "the listing")?;
     Ok(0)

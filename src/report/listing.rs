@@ -2,7 +2,7 @@
 
 use super::push_fixed;
 use crate::dialect::Dialect;
-use crate::interp::{CycleId, DrillPoint};
+use crate::interp::{self, BlockView, CycleId, DrillPoint, Observer, Outcome};
 use std::fmt::Write as _;
 
 /// Output format of the listing.
@@ -68,6 +68,86 @@ fn push_int(out: &mut String, mut n: u64) {
     }
 }
 
+/// A figure written before, with the value (its bits) and decimals it was written for.
+#[derive(Default)]
+struct Written {
+    key: Option<(u64, usize)>,
+    text: String,
+}
+
+/// The CSV listing, written row by row as the holes are found: every figure in place,
+/// and the Z and R of a cycle series (the same in every row) formatted once.
+pub(crate) struct CsvRows<'d> {
+    names: CycleNames<'d>,
+    out: String,
+    /// The last Z and R written.
+    last: [Written; 2],
+}
+
+impl<'d> CsvRows<'d> {
+    /// The header alone, with room for `rows` rows.
+    fn new(d: &'d Dialect, rows: usize) -> CsvRows<'d> {
+        // About 50 bytes a row.
+        let mut out = String::with_capacity(64 + rows * 56);
+        out.push_str("index,line,cycle,x,y,z,r,units,inherited\n");
+        CsvRows {
+            names: CycleNames {
+                d,
+                known: Vec::new(),
+            },
+            out,
+            last: Default::default(),
+        }
+    }
+
+    /// Appends the row of `h`.
+    fn row(&mut self, h: &DrillPoint) {
+        let out = &mut self.out;
+        push_int(out, h.index as u64);
+        out.push(',');
+        push_int(out, u64::from(h.line));
+        out.push(',');
+        out.push_str(self.names.of(h.cycle));
+        out.push(',');
+        let decimals = h.units.min_decimals();
+        for v in [h.x, h.y] {
+            push_fixed(out, v, decimals);
+            out.push(',');
+        }
+        for (v, last) in [h.z, h.r].into_iter().zip(&mut self.last) {
+            let key = Some((v.to_bits(), decimals));
+            if last.key != key {
+                last.text.clear();
+                push_fixed(&mut last.text, v, decimals);
+                last.key = key;
+            }
+            out.push_str(&last.text);
+            out.push(',');
+        }
+        out.push_str(h.units.name());
+        out.push(',');
+        out.push_str(inherited(h));
+        out.push('\n');
+    }
+}
+
+impl Observer for CsvRows<'_> {
+    fn block(&mut self, view: &BlockView<'_>) {
+        for h in view.holes {
+            self.row(h);
+        }
+    }
+}
+
+/// Interprets a word-address program and writes its CSV listing as the holes are found
+/// (no list of the holes is kept): the text of [`holes`] with [`Format::Csv`], and the
+/// run's outcome. A caller that finds errors in the outcome discards the text.
+pub fn csv(src: &[u8], d: &Dialect) -> (String, Outcome) {
+    let mut rows = CsvRows::new(d, 0);
+    let out = interp::run(src, d, &mut rows);
+    (rows.out, out)
+}
+
 /// Renders the holes.
 pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
     let mut names = CycleNames {
@@ -76,27 +156,11 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
     };
     match format {
         Format::Csv => {
-            // About 50 bytes a row; every figure is written in place.
-            let mut out = String::with_capacity(64 + holes.len() * 56);
-            out.push_str("index,line,cycle,x,y,z,r,units,inherited\n");
+            let mut rows = CsvRows::new(d, holes.len());
             for h in holes {
-                push_int(&mut out, h.index as u64);
-                out.push(',');
-                push_int(&mut out, u64::from(h.line));
-                out.push(',');
-                out.push_str(names.of(h.cycle));
-                out.push(',');
-                let decimals = h.units.min_decimals();
-                for v in [h.x, h.y, h.z, h.r] {
-                    push_fixed(&mut out, v, decimals);
-                    out.push(',');
-                }
-                out.push_str(h.units.name());
-                out.push(',');
-                out.push_str(inherited(h));
-                out.push('\n');
+                rows.row(h);
             }
-            out
+            rows.out
         }
         Format::Json => {
             let rows: Vec<serde_json::Value> = holes
@@ -145,7 +209,50 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
 #[cfg(test)]
 mod tests {
     use super::super::{fixed, push_fixed};
-    use super::push_int;
+    use super::{csv, holes, push_int, Format};
+    use crate::dialect::Dialect;
+    use crate::interp;
+
+    /// The CSV written as the holes are found is the listing of the collected holes, byte
+    /// for byte: on the samples of every word-address dialect (cycle series with
+    /// inherited Z and R, K/L repeats, inch, explicit holes, Sinumerik calls) and on a
+    /// program whose depth, R plane and units change between the rows.
+    #[test]
+    fn the_streamed_csv_is_the_listing_of_the_collected_holes() {
+        let programs: [(&str, &[u8]); 5] = [
+            (
+                "fanuc",
+                include_bytes!("../../samples/inch-plate/inch-plate.nc"),
+            ),
+            (
+                "linuxcnc",
+                include_bytes!("../../samples/incremental-repeat/incremental-repeat.ngc"),
+            ),
+            (
+                "fanuc",
+                include_bytes!("../../samples/explicit-drill/explicit-drill.nc"),
+            ),
+            (
+                "sinumerik",
+                include_bytes!("../../samples/sinumerik-panel/sinumerik-panel.mpf"),
+            ),
+            (
+                "fanuc",
+                b"G21 G90 G0 X0. Y0. Z50.\nG99 G81 X1. Y2. Z-5. R2. F100.\nX3.\nX4. Z-6.\n\
+                  X5. R3.\nG98 G83 X6. Z-6. R3. Q1.\nG80\nG20\nG81 X1. Y1. Z-.2 R.1\nX2.\n\
+                  G80\nG21 G0 X7. Y7.\nG1 Z-5.\nG0 Z50.\nM30\n",
+            ),
+        ];
+        for (dialect, src) in programs {
+            let d = Dialect::builtin(dialect).unwrap();
+            let (collected, out) = interp::holes(src, &d);
+            assert!(!out.has_errors(), "{:?}", out.diagnostics);
+            assert!(collected.len() > 3);
+            let (streamed, out2) = csv(src, &d);
+            assert_eq!(out2.holes, collected.len());
+            assert_eq!(streamed, holes(&collected, &d, Format::Csv));
+        }
+    }
 
     #[test]
     fn push_int_writes_decimal() {
