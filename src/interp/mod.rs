@@ -355,7 +355,14 @@ struct Buffers {
 
 /// Walks the whole program, showing each block to `obs`. Never panics on any input.
 pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
+    run_with(src, dialect, obs, true)
+}
+
+/// [`run`]; `sort_fast` false sorts every block's words the general way (for the test
+/// that compares the two).
+fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, sort_fast: bool) -> Outcome {
     let mut it = Interp::new(dialect);
+    it.sort_fast = sort_fast;
     let mut buf = Buffers {
         tokens: Vec::with_capacity(32),
         words: Vec::with_capacity(16),
@@ -448,15 +455,21 @@ impl Interp<'_> {
             return;
         }
         let block_delete = tokens[first].kind == TokenKind::BlockDelete;
-        let assignment = buf.kinds.has(TokenKind::Assign);
-        // The lexer put each word with its value in `buf.words` already.
-        let calls = self.gather(src, tokens, buf.kinds, &buf.words, assignment);
-        if assignment {
-            // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric words that
-            // would use it are refused where they stand.
-            return;
-        }
-        let bw = self.sort_words(src, tokens, &mut buf.words, calls);
+        // The usual block (coordinates alone) is sorted without the general checks.
+        let bw = match self.coordinates_only(buf.kinds, &buf.words) {
+            Some(bw) => bw,
+            None => {
+                let assignment = buf.kinds.has(TokenKind::Assign);
+                // The lexer put each word with its value in `buf.words` already.
+                let calls = self.gather(src, tokens, buf.kinds, &buf.words, assignment);
+                if assignment {
+                    // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric
+                    // words that would use it are refused where they stand.
+                    return;
+                }
+                self.sort_words(src, tokens, &mut buf.words, calls)
+            }
+        };
         let b = Block {
             src,
             start,

@@ -115,6 +115,9 @@ pub(super) struct Interp<'d> {
     pub units_source: Option<UnitsSource>,
     pub ended: bool,
     pub seen_content: bool,
+    /// Blocks of coordinates alone are sorted by `coordinates_only` (false only in the
+    /// test that compares it with the general way).
+    pub sort_fast: bool,
 }
 
 impl<'d> Interp<'d> {
@@ -132,6 +135,7 @@ impl<'d> Interp<'d> {
             units_source: None,
             ended: false,
             seen_content: false,
+            sort_fast: true,
         }
     }
 

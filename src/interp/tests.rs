@@ -265,3 +265,129 @@ fn a_cycle_without_z_or_r_is_refused_and_later_blocks_inherit_them() {
         inherit::Z | inherit::R
     );
 }
+
+/// Every block as an observer sees it, in words.
+#[derive(Default)]
+struct Seen(Vec<String>);
+
+impl Observer for Seen {
+    fn block(&mut self, v: &BlockView<'_>) {
+        self.0.push(format!(
+            "{:?} {:?} {} {} {:?} {} {:?} {:?} {:?} {:?} {:?} {} {:?} {:?}",
+            v.tokens,
+            v.words,
+            v.line,
+            v.start,
+            v.units,
+            v.incremental,
+            v.before,
+            v.after,
+            v.motion,
+            v.cycle,
+            v.holes,
+            v.in_hole,
+            v.closes,
+            v.call
+        ));
+    }
+}
+
+/// Blocks of coordinates alone, sorted without the general checks, give every observer
+/// and every outcome what the general way gives: on random programs of the words that
+/// decide between the two (coordinates with and without a point, parametric values,
+/// block numbers, repeat words, codes, comments, errors) in every word-address dialect.
+#[test]
+fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
+    let vocabulary = [
+        "G0",
+        "G1",
+        "G2",
+        "G81",
+        "G83",
+        "G80",
+        "G90",
+        "G91",
+        "G98",
+        "G99",
+        "G20",
+        "G21",
+        "G18",
+        "G28",
+        "G53",
+        "G17",
+        "X1.",
+        "X-2.5",
+        "Y3.",
+        "Y0",
+        "X0",
+        "Z-5.",
+        "Z10.",
+        "Z.5",
+        "R2.",
+        "R-1.",
+        "X5",
+        "Y7",
+        "Z-3",
+        "R1",
+        "K2",
+        "L3",
+        "N10",
+        "n20",
+        "F100.",
+        "F0",
+        "M30",
+        "Q1.",
+        "(c)",
+        "; c",
+        "#1=2",
+        "X#1",
+        "/",
+        "x1.5",
+        "y-1.",
+        "A1.",
+        "P1",
+        "X[1+2]",
+        "CYCLE81(10,0,2,-5)",
+        "MCALL",
+        "X1.2.3",
+        "&",
+    ];
+    let dialects: Vec<Dialect> = ["fanuc", "linuxcnc", "haas", "sinumerik"]
+        .iter()
+        .map(|n| d(n))
+        .collect();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut fast_blocks = 0;
+    for case in 0..6000 {
+        let mut src = String::from("G21 G90 G0 X0. Y0. Z50.\n");
+        for _ in 0..(next() % 12) {
+            let words = 1 + next() % 4;
+            let line: Vec<&str> = (0..words)
+                .map(|_| vocabulary[(next() % vocabulary.len() as u64) as usize])
+                .collect();
+            src.push_str(&line.join(" "));
+            src.push('\n');
+        }
+        let d = &dialects[case % dialects.len()];
+        let (mut fast, mut general) = (Seen::default(), Seen::default());
+        let a = run_with(src.as_bytes(), d, &mut fast, true);
+        let b = run_with(src.as_bytes(), d, &mut general, false);
+        assert_eq!(fast.0, general.0, "{src}");
+        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+        fast_blocks += src
+            .lines()
+            .filter(|l| {
+                l.split(' ')
+                    .all(|w| w.starts_with(['X', 'Y', 'Z', 'R', 'N']) && w.contains('.'))
+            })
+            .count();
+    }
+    // The comparison is worth something only if many blocks took the fast way.
+    assert!(fast_blocks > 1500, "{fast_blocks}");
+}

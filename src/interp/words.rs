@@ -189,6 +189,61 @@ impl Interp<'_> {
         }
     }
 
+    /// The words of a block of literal coordinates alone (`X12.5 Y-3.`, `N20 Z-5.`: the
+    /// letters X, Y, Z and R, each a number that [`Interp::sort_words`] takes as it
+    /// stands, and block numbers), sorted as `sort_words` sorts them, without its checks, which such a
+    /// block passes; `None` for any other block, which goes the general way. `kinds`: the
+    /// kinds of the block's tokens (only words, spaces, comments and the line end here).
+    pub(super) fn coordinates_only(&mut self, kinds: Kinds, words: &[Word]) -> Option<BlockWords> {
+        let plain = !kinds.any(&[
+            TokenKind::Percent,
+            TokenKind::BlockDelete,
+            TokenKind::ProgramNumber,
+            TokenKind::Param,
+            TokenKind::Expr,
+            TokenKind::Ident,
+            TokenKind::Args,
+            TokenKind::Assign,
+            TokenKind::Number,
+            TokenKind::OWord,
+            TokenKind::Error,
+        ]);
+        if !plain || words.is_empty() {
+            return None;
+        }
+        let d = self.d;
+        if !self.sort_fast {
+            return None;
+        }
+        let mut bw = BlockWords::default();
+        for (wi, w) in words.iter().enumerate() {
+            let slot = match w.letter {
+                b'X' => Some(&mut bw.axis[0]),
+                b'Y' => Some(&mut bw.axis[1]),
+                b'Z' => Some(&mut bw.axis[2]),
+                b'R' => Some(&mut bw.r_word),
+                // A block number means nothing to the interpreter.
+                b'N' => None,
+                _ => return None,
+            };
+            let n = w.num?;
+            // A whole number without a point is the dialect's question (least
+            // increments); the repeat word and unknown letters are checked there too.
+            if !d.letters[w.letter as usize] || d.repeat_word == Some(w.letter) {
+                return None;
+            }
+            if let Some(slot) = slot {
+                if !n.has_point() && n.value != 0.0 {
+                    return None;
+                }
+                *slot = Some(wi);
+            }
+        }
+        self.seen_content = true;
+        bw.tap_axis = bw.axis;
+        Some(bw)
+    }
+
     /// Checks each word against the dialect and sorts out the G and M codes. Modal
     /// settings without a motion of their own (G90/G91, the plane, G98/G99) take effect
     /// here, in word order.
