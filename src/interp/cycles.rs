@@ -92,6 +92,7 @@ impl Interp<'_> {
 
     /// A cycle word's value: as given on the block, else the cycle's modal value (its
     /// `bit` set in `inherited`), else an error (`missing`, `hint`) and `None`.
+    #[inline]
     fn given_or_modal(
         &mut self,
         b: &Block<'_>,
@@ -108,8 +109,15 @@ impl Interp<'_> {
             *inherited |= bit;
             return modal;
         }
-        self.err(b.range.clone(), missing.to_string(), hint);
+        self.missing(b, missing, hint);
         None
+    }
+
+    /// The error of a cycle word neither given nor modal (out of the way of the blocks
+    /// that have it).
+    #[cold]
+    fn missing(&mut self, b: &Block<'_>, missing: std::fmt::Arguments<'_>, hint: &str) {
+        self.err(b.range.clone(), missing.to_string(), hint);
     }
 
     /// The Z, R and repeat count of a cycle block, or a refusal (`None`, with its error).

@@ -115,13 +115,14 @@ impl Interp<'_> {
         if !words.is_empty() {
             self.seen_content = true;
         }
-        if !kinds.any(&[
+        const JUDGED: Kinds = Kinds::of(&[
             TokenKind::Ident,
             TokenKind::OWord,
             TokenKind::Param,
             TokenKind::Expr,
             TokenKind::Number,
-        ]) {
+        ]);
+        if !kinds.any(JUDGED) {
             return calls;
         }
         for (ti, t) in tokens.iter().enumerate() {
@@ -195,7 +196,7 @@ impl Interp<'_> {
     /// block passes; `None` for any other block, which goes the general way. `kinds`: the
     /// kinds of the block's tokens (only words, spaces, comments and the line end here).
     pub(super) fn coordinates_only(&mut self, kinds: Kinds, words: &[Word]) -> Option<BlockWords> {
-        let plain = !kinds.any(&[
+        const NOT_PLAIN: Kinds = Kinds::of(&[
             TokenKind::Percent,
             TokenKind::BlockDelete,
             TokenKind::ProgramNumber,
@@ -208,7 +209,7 @@ impl Interp<'_> {
             TokenKind::OWord,
             TokenKind::Error,
         ]);
-        if !plain || words.is_empty() {
+        if kinds.any(NOT_PLAIN) || words.is_empty() {
             return None;
         }
         let d = self.d;

@@ -350,9 +350,20 @@ impl Kinds {
         self.0 & (1 << kind as u32) != 0
     }
 
-    /// Whether a token of any of `kinds` is in the block.
-    pub(crate) fn any(self, kinds: &[TokenKind]) -> bool {
-        kinds.iter().any(|k| self.has(*k))
+    /// The set of `kinds` (for a constant that [`Kinds::any`] tests in one step).
+    pub(crate) const fn of(kinds: &[TokenKind]) -> Kinds {
+        let mut bits = 0;
+        let mut i = 0;
+        while i < kinds.len() {
+            bits |= 1 << kinds[i] as u32;
+            i += 1;
+        }
+        Kinds(bits)
+    }
+
+    /// Whether a token of any of the kinds in `set` is in the block.
+    pub(crate) fn any(self, set: Kinds) -> bool {
+        self.0 & set.0 != 0
     }
 
     /// Whether the block has a token other than spaces, comments and its line end.
