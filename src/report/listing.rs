@@ -3,6 +3,7 @@
 use super::push_fixed;
 use crate::dialect::Dialect;
 use crate::interp::{self, BlockView, CycleId, DrillPoint, Observer, Outcome};
+use crate::units::Units;
 use std::fmt::Write as _;
 
 /// Output format of the listing.
@@ -68,20 +69,21 @@ fn push_int(out: &mut String, mut n: u64) {
     }
 }
 
-/// A figure written before, with the value (its bits) and decimals it was written for.
+/// The end of the last row written (`,z,r,units,inherited` and the line end), with what
+/// it was written for: the bits of Z and R, the units and the inherited letters.
 #[derive(Default)]
-struct Written {
-    key: Option<(u64, usize)>,
+struct Tail {
+    key: Option<(u64, u64, Units, u8)>,
     text: String,
 }
 
 /// The CSV listing, written row by row as the holes are found: every figure in place,
-/// and the Z and R of a cycle series (the same in every row) formatted once.
+/// and the end of the row (Z, R, units and inherited letters, the same in every row of
+/// a cycle series) formatted once per change.
 pub(crate) struct CsvRows<'d> {
     names: CycleNames<'d>,
     out: String,
-    /// The last Z and R written.
-    last: [Written; 2],
+    last: Tail,
 }
 
 impl<'d> CsvRows<'d> {
@@ -96,7 +98,7 @@ impl<'d> CsvRows<'d> {
                 known: Vec::new(),
             },
             out,
-            last: Default::default(),
+            last: Tail::default(),
         }
     }
 
@@ -110,24 +112,25 @@ impl<'d> CsvRows<'d> {
         out.push_str(self.names.of(h.cycle));
         out.push(',');
         let decimals = h.units.min_decimals();
-        for v in [h.x, h.y] {
-            push_fixed(out, v, decimals);
-            out.push(',');
-        }
-        for (v, last) in [h.z, h.r].into_iter().zip(&mut self.last) {
-            let key = Some((v.to_bits(), decimals));
-            if last.key != key {
-                last.text.clear();
-                push_fixed(&mut last.text, v, decimals);
-                last.key = key;
-            }
-            out.push_str(&last.text);
-            out.push(',');
-        }
-        out.push_str(h.units.name());
+        push_fixed(out, h.x, decimals);
         out.push(',');
-        out.push_str(inherited(h));
-        out.push('\n');
+        push_fixed(out, h.y, decimals);
+        let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
+        let tail = &mut self.last;
+        if tail.key != key {
+            tail.text.clear();
+            for v in [h.z, h.r] {
+                tail.text.push(',');
+                push_fixed(&mut tail.text, v, decimals);
+            }
+            tail.text.push(',');
+            tail.text.push_str(h.units.name());
+            tail.text.push(',');
+            tail.text.push_str(inherited(h));
+            tail.text.push('\n');
+            tail.key = key;
+        }
+        out.push_str(&tail.text);
     }
 }
 
@@ -251,6 +254,24 @@ mod tests {
             let (streamed, out2) = csv(src, &d);
             assert_eq!(out2.holes, collected.len());
             assert_eq!(streamed, holes(&collected, &d, Format::Csv));
+            // Every field written afresh, nothing cached.
+            let mut want = String::from("index,line,cycle,x,y,z,r,units,inherited\n");
+            for h in &collected {
+                let n = h.units.min_decimals();
+                want.push_str(&format!(
+                    "{},{},{},{},{},{},{},{},{}\n",
+                    h.index,
+                    h.line,
+                    h.cycle.name(&d),
+                    fixed(h.x, n),
+                    fixed(h.y, n),
+                    fixed(h.z, n),
+                    fixed(h.r, n),
+                    h.units.name(),
+                    super::inherited(h)
+                ));
+            }
+            assert_eq!(streamed, want);
         }
     }
 
