@@ -52,20 +52,59 @@ impl CycleNames<'_> {
     }
 }
 
-/// Appends `n` in decimal.
-fn push_int(out: &mut String, mut n: u64) {
-    let mut digits = [0u8; 20];
-    let mut len = 0;
-    loop {
-        digits[len] = b'0' + (n % 10) as u8;
-        len += 1;
-        n /= 10;
-        if n == 0 {
-            break;
+/// A whole number as decimal text, kept from row to row: the index counts up by one and
+/// the line stays or grows a little, so the text is mostly carried, not rewritten.
+struct Decimal {
+    value: Option<u64>,
+    /// The digits, right-aligned; the text is `digits[start..]`.
+    digits: [u8; 20],
+    start: usize,
+}
+
+impl Decimal {
+    fn new() -> Decimal {
+        Decimal {
+            value: None,
+            digits: [b'0'; 20],
+            start: 20,
         }
     }
-    for &d in digits[..len].iter().rev() {
-        out.push(char::from(d));
+
+    /// The text of `n`.
+    fn of(&mut self, n: u64) -> &str {
+        match self.value {
+            Some(v) if v == n => {}
+            Some(v) if v.checked_add(1) == Some(n) => {
+                // Add one: carry through the trailing nines.
+                let mut i = self.digits.len();
+                loop {
+                    i -= 1;
+                    if self.digits[i] == b'9' {
+                        self.digits[i] = b'0';
+                    } else {
+                        self.digits[i] += 1;
+                        break;
+                    }
+                }
+                self.start = self.start.min(i);
+            }
+            _ => {
+                let mut m = n;
+                let mut i = self.digits.len();
+                loop {
+                    i -= 1;
+                    self.digits[i] = b'0' + (m % 10) as u8;
+                    m /= 10;
+                    if m == 0 {
+                        break;
+                    }
+                }
+                self.start = i;
+            }
+        }
+        self.value = Some(n);
+        // ASCII digits are always UTF-8.
+        std::str::from_utf8(&self.digits[self.start..]).unwrap_or_default()
     }
 }
 
@@ -84,6 +123,8 @@ pub(crate) struct CsvRows<'d> {
     names: CycleNames<'d>,
     out: String,
     last: Tail,
+    index: Decimal,
+    line: Decimal,
 }
 
 impl<'d> CsvRows<'d> {
@@ -99,15 +140,17 @@ impl<'d> CsvRows<'d> {
             },
             out,
             last: Tail::default(),
+            index: Decimal::new(),
+            line: Decimal::new(),
         }
     }
 
     /// Appends the row of `h`.
     fn row(&mut self, h: &DrillPoint) {
         let out = &mut self.out;
-        push_int(out, h.index as u64);
+        out.push_str(self.index.of(h.index as u64));
         out.push(',');
-        push_int(out, u64::from(h.line));
+        out.push_str(self.line.of(u64::from(h.line)));
         out.push(',');
         out.push_str(self.names.of(h.cycle));
         out.push(',');
@@ -212,7 +255,7 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
 #[cfg(test)]
 mod tests {
     use super::super::{fixed, push_fixed};
-    use super::{csv, holes, push_int, Format};
+    use super::{csv, holes, Format};
     use crate::dialect::Dialect;
     use crate::interp;
 
@@ -275,12 +318,16 @@ mod tests {
         }
     }
 
+    /// The carried decimal text is the number's, counting up, staying, jumping and
+    /// carrying through nines into a new digit.
     #[test]
-    fn push_int_writes_decimal() {
-        for n in [0, 7, 10, 99, 1_000_000, 1_234_567_890, u64::MAX] {
-            let mut s = String::from("x");
-            push_int(&mut s, n);
-            assert_eq!(s, format!("x{n}"));
+    fn decimal_text_carried_from_row_to_row_is_the_numbers() {
+        let mut d = super::Decimal::new();
+        let mut seq: Vec<u64> = vec![0, 0, 1, 9, 10, 99, 100, 101, 7, 8, 999_999, 1_000_000];
+        seq.extend(0..2_000);
+        seq.extend([u64::MAX - 1, u64::MAX, 5, 19, 20, 20, 21]);
+        for n in seq {
+            assert_eq!(d.of(n), n.to_string());
         }
     }
 
