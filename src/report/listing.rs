@@ -108,6 +108,28 @@ impl Decimal {
     }
 }
 
+/// A coordinate's text, kept from row to row: along a row of holes one of X and Y stays
+/// the same, and is then not formatted again.
+#[derive(Default)]
+struct Figure {
+    /// The value's bits and the decimals it was written with.
+    key: Option<(u64, usize)>,
+    text: String,
+}
+
+impl Figure {
+    /// The text of `v` with `decimals` decimals ([`push_fixed`]).
+    fn of(&mut self, v: f64, decimals: usize) -> &str {
+        let key = Some((v.to_bits(), decimals));
+        if self.key != key {
+            self.text.clear();
+            push_fixed(&mut self.text, v, decimals);
+            self.key = key;
+        }
+        &self.text
+    }
+}
+
 /// The end of the last row written (`,z,r,units,inherited` and the line end), with what
 /// it was written for: the bits of Z and R, the units and the inherited letters.
 #[derive(Default)]
@@ -117,14 +139,17 @@ struct Tail {
 }
 
 /// The CSV listing, written row by row as the holes are found: every figure in place,
-/// and the end of the row (Z, R, units and inherited letters, the same in every row of
-/// a cycle series) formatted once per change.
+/// and formatted only when it differs from the row before (one of X and Y along a row
+/// of holes; the end of the row, Z, R, units and inherited letters, along a cycle
+/// series).
 pub(crate) struct CsvRows<'d> {
     names: CycleNames<'d>,
     out: String,
     last: Tail,
     index: Decimal,
     line: Decimal,
+    x: Figure,
+    y: Figure,
 }
 
 impl<'d> CsvRows<'d> {
@@ -142,6 +167,8 @@ impl<'d> CsvRows<'d> {
             last: Tail::default(),
             index: Decimal::new(),
             line: Decimal::new(),
+            x: Figure::default(),
+            y: Figure::default(),
         }
     }
 
@@ -155,9 +182,9 @@ impl<'d> CsvRows<'d> {
         out.push_str(self.names.of(h.cycle));
         out.push(',');
         let decimals = h.units.min_decimals();
-        push_fixed(out, h.x, decimals);
+        out.push_str(self.x.of(h.x, decimals));
         out.push(',');
-        push_fixed(out, h.y, decimals);
+        out.push_str(self.y.of(h.y, decimals));
         let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
         let tail = &mut self.last;
         if tail.key != key {
@@ -285,7 +312,7 @@ mod tests {
             (
                 "fanuc",
                 b"G21 G90 G0 X0. Y0. Z50.\nG99 G81 X1. Y2. Z-5. R2. F100.\nX3.\nX4. Z-6.\n\
-                  X5. R3.\nG98 G83 X6. Z-6. R3. Q1.\nG80\nG20\nG81 X1. Y1. Z-.2 R.1\nX2.\n\
+                  X5. R3.\nG98 G83 X6. Y1. Z-6. R3. Q1.\nG80\nG20\nG81 X1. Y1. Z-.2 R.1\nX2.\n\
                   G80\nG21 G0 X7. Y7.\nG1 Z-5.\nG0 Z50.\nM30\n",
             ),
         ];
