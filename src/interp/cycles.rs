@@ -3,7 +3,7 @@
 
 use super::state::{Emit, Interp};
 use super::words::BlockWords;
-use super::{inherit, Block, CycleExec, CycleId, DrillPoint, Lossy, Motion, MAX_REPEAT};
+use super::{inherit, Block, CycleExec, CycleId, DrillPoint, Lossy, Motion, Word, MAX_REPEAT};
 use crate::dialect::{Code, CodeName, IncrementalR, ModeSwitch};
 
 /// The Z, R and repeat count a cycle block drills with, as written or inherited.
@@ -41,6 +41,7 @@ impl Interp<'_> {
     }
 
     /// A cycle block: every word must mean something to the dialect there.
+    #[inline]
     pub(super) fn check_cycle_words(&mut self, b: &Block<'_>) {
         let d = self.d;
         for w in b.words {
@@ -48,14 +49,21 @@ impl Interp<'_> {
                 && d.letters[w.letter as usize]
                 && w.letter.is_ascii_alphabetic()
             {
-                let r = b.tokens[w.tok].range();
-                let help = match (w.letter, d.repeat_word) {
-                    (b'K' | b'L', Some(rw)) => format!("the repeat count of the {} dialect is `{}`{}", d.name, rw as char, if w.letter == b'L' { "; for a Haas control, whose repeat count is L, use --dialect haas" } else { "" }),
-                    _ => "remove it, or list the letter in `cycles.cycle_words` of a dialect file if the control gives it a meaning that does not move the hole".to_string(),
-                };
-                self.err(r.clone(), format!("`{}` has no meaning on a canned-cycle block in the {} dialect, so holecomp cannot tell what the control does with it", Lossy(&b.src[r]), d.name), &help);
+                self.no_cycle_word(b, w);
             }
         }
+    }
+
+    /// The error of a word `w` that means nothing on a canned-cycle block.
+    #[cold]
+    fn no_cycle_word(&mut self, b: &Block<'_>, w: &Word) {
+        let d = self.d;
+        let r = b.tokens[w.tok].range();
+        let help = match (w.letter, d.repeat_word) {
+            (b'K' | b'L', Some(rw)) => format!("the repeat count of the {} dialect is `{}`{}", d.name, rw as char, if w.letter == b'L' { "; for a Haas control, whose repeat count is L, use --dialect haas" } else { "" }),
+            _ => "remove it, or list the letter in `cycles.cycle_words` of a dialect file if the control gives it a meaning that does not move the hole".to_string(),
+        };
+        self.err(r.clone(), format!("`{}` has no meaning on a canned-cycle block in the {} dialect, so holecomp cannot tell what the control does with it", Lossy(&b.src[r]), d.name), &help);
     }
 
     /// A block in cycle mode `code` that names the cycle or an axis: refuses G53 and the

@@ -605,7 +605,26 @@ impl Interp<'_> {
 
     /// The warnings a move may earn: `F0` on a feed, and no units word before the first
     /// move (unless the units were stated).
+    #[inline]
     fn warn_after_move(
+        &mut self,
+        b: &Block<'_>,
+        bw: &BlockWords,
+        motion_done: Option<Motion>,
+        cycled: bool,
+    ) {
+        let feeds = cycled || matches!(motion_done, Some(Motion::Feed | Motion::Arc));
+        let f0 = feeds && self.st.feed == Some(0.0) && !self.st.f0_warned;
+        let units = motion_done.is_some() && !self.units_seen && self.units_source.is_none();
+        if f0 || units {
+            self.move_warnings(b, bw, motion_done, cycled);
+        }
+    }
+
+    /// [`Interp::warn_after_move`] when a warning may be due (out of the way of the
+    /// blocks that earn none).
+    #[cold]
+    fn move_warnings(
         &mut self,
         b: &Block<'_>,
         bw: &BlockWords,
