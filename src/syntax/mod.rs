@@ -9,10 +9,12 @@
 
 pub mod diagnostic;
 mod lexer;
+mod number;
 
 pub use diagnostic::{Diagnostic, Severity};
-pub use lexer::{lex_line, number_at, LexOptions, Number};
+pub use lexer::{lex_line, LexOptions};
 pub(crate) use lexer::{lex_line_words, Kinds, WordSink};
+pub use number::{number_at, Number};
 
 use std::ops::Range;
 

@@ -1,0 +1,315 @@
+//! Decimal numbers as written: the two-loop scanner of the usual number, the
+//! byte-by-byte one for numbers with spaces inside (LinuxCNC), and the packed
+//! [`Number`] the lexer hands to the interpreter.
+
+use std::num::NonZeroU64;
+use std::ops::Range;
+
+/// A decimal number as it was written, and its value.
+///
+/// Three words: the value, the byte range, and how it was written packed into one
+/// non-zero word (so `Option<Number>` needs no tag). The interpreter copies a number per
+/// word of every block; written at once, the packed fields do not stall the loads that
+/// follow (a field-by-field copy measured 24 % slower on the 1,000,000-hole program).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Number {
+    /// The value.
+    pub value: f64,
+    pub(super) start: u32,
+    pub(super) end: u32,
+    /// [`form`] bits: digit counts, sign, point, spaces.
+    pub(super) form: NonZeroU64,
+}
+
+/// The bits of [`Number::form`].
+mod form {
+    /// Always set, so the word is never zero.
+    pub const PRESENT: u64 = 1;
+    pub const POINT: u64 = 1 << 1;
+    pub const SPACES: u64 = 1 << 2;
+    pub const PLUS: u64 = 1 << 3;
+    pub const MINUS: u64 = 1 << 4;
+    /// Digits before the point, from this bit (8 bits; at most 60 digits are accepted).
+    pub const INT_SHIFT: u32 = 8;
+    /// Digits after the point, from this bit.
+    pub const FRAC_SHIFT: u32 = 16;
+}
+
+impl Number {
+    /// The byte range of the number's text (sign to last digit).
+    pub fn range(&self) -> Range<usize> {
+        self.start as usize..self.end as usize
+    }
+
+    /// `b'+'`, `b'-'` or none.
+    pub fn sign(&self) -> Option<u8> {
+        let f = self.form.get();
+        if f & form::MINUS != 0 {
+            Some(b'-')
+        } else if f & form::PLUS != 0 {
+            Some(b'+')
+        } else {
+            None
+        }
+    }
+
+    /// Digits before the decimal point (0 for `.5`).
+    pub fn int_digits(&self) -> usize {
+        ((self.form.get() >> form::INT_SHIFT) & 0xff) as usize
+    }
+
+    /// A decimal point was written.
+    pub fn has_point(&self) -> bool {
+        self.form.get() & form::POINT != 0
+    }
+
+    /// Digits after the decimal point.
+    pub fn frac_digits(&self) -> usize {
+        ((self.form.get() >> form::FRAC_SHIFT) & 0xff) as usize
+    }
+
+    /// Spaces stood inside the number (LinuxCNC).
+    pub fn has_spaces(&self) -> bool {
+        self.form.get() & form::SPACES != 0
+    }
+}
+
+pub(super) fn is_space(b: u8) -> bool {
+    b == b' ' || b == b'\t'
+}
+
+/// Parses a number starting at `start` (a sign, digits, a point), allowing spaces inside
+/// when `spaces_inside` is set. `end` bounds the search (the line end). Returns `None`
+/// when there is no digit.
+pub fn number_at(src: &[u8], start: usize, end: usize, spaces_inside: bool) -> Option<Number> {
+    scan_number(src, start, end, spaces_inside, true)
+}
+
+/// Like [`number_at`]; with `parse` false the value is left at zero (the lexer only
+/// needs where a number ends, and the interpreter parses it once).
+#[inline]
+pub(super) fn scan_number(
+    src: &[u8],
+    start: usize,
+    end: usize,
+    spaces_inside: bool,
+    parse: bool,
+) -> Option<Number> {
+    // The usual number (`-12.345`, no space inside) in two tight digit loops; a space
+    // that more of the number follows goes the general way.
+    let mut i = start;
+    let mut sign = None;
+    if i < end && (src[i] == b'+' || src[i] == b'-') {
+        sign = Some(src[i]);
+        i += 1;
+    }
+    // Exact while at most 15 digits were read, the only case in which it is used.
+    let mut mantissa: u64 = 0;
+    let int_start = i;
+    while i < end && src[i].is_ascii_digit() {
+        mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(src[i] - b'0'));
+        i += 1;
+    }
+    let int_digits = i - int_start;
+    let has_point = i < end && src[i] == b'.';
+    let mut frac_digits = 0;
+    if has_point {
+        i += 1;
+        let frac_start = i;
+        while i < end && src[i].is_ascii_digit() {
+            mantissa = mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(src[i] - b'0'));
+            i += 1;
+        }
+        frac_digits = i - frac_start;
+    }
+    if spaces_inside && i < end && is_space(src[i]) {
+        let mut j = i;
+        while j < end && is_space(src[j]) {
+            j += 1;
+        }
+        if j < end && (src[j].is_ascii_digit() || (src[j] == b'.' && !has_point)) {
+            return scan_spaced_number(src, start, end, parse);
+        }
+    }
+    let value = number_value(parse, int_digits, frac_digits, mantissa, &src[start..i])?;
+    let bits = form_bits(sign, int_digits, frac_digits, has_point, false);
+    number(value, start, i, bits)
+}
+
+/// The value of a number of `int_digits` + `frac_digits` digits whose digits read as
+/// the integer `mantissa` (`text` is the number as written, for the long path); `None`
+/// for no digits or more than 60. Without `parse`, 0 (only the form is wanted).
+#[inline]
+fn number_value(
+    parse: bool,
+    int_digits: usize,
+    frac_digits: usize,
+    mantissa: u64,
+    text: &[u8],
+) -> Option<f64> {
+    let digits = int_digits + frac_digits;
+    if digits == 0 || digits > 60 {
+        return None;
+    }
+    Some(if !parse {
+        0.0
+    } else if digits <= 15 && frac_digits < POW10.len() {
+        // Mantissa and power of ten are exact in an f64, so one division rounds
+        // correctly (Clinger's fast path).
+        mantissa as f64 / POW10[frac_digits]
+    } else {
+        long_value(text)?
+    })
+}
+
+/// The value of a number of more than 15 digits: Rust's float syntax accepts `.5` and
+/// `5.` as written (signs and spaces are dropped; the caller applies the sign).
+fn long_value(text: &[u8]) -> Option<f64> {
+    let text: String = text
+        .iter()
+        .filter(|b| b.is_ascii_digit() || **b == b'.')
+        .map(|&b| b as char)
+        .collect();
+    text.parse::<f64>().ok()
+}
+
+/// A number in which spaces stand (LinuxCNC `X- 1 2.5`): [`scan_number`] byte by byte.
+fn scan_spaced_number(src: &[u8], start: usize, end: usize, parse: bool) -> Option<Number> {
+    let spaces_inside = true;
+    let mut i = start;
+    let mut sign = None;
+    let skip_spaces = |mut j: usize| {
+        while j < end && (src[j] == b' ' || src[j] == b'\t') {
+            j += 1;
+        }
+        j
+    };
+    if i < end && (src[i] == b'+' || src[i] == b'-') {
+        sign = Some(src[i]);
+        i += 1;
+        if spaces_inside {
+            i = skip_spaces(i);
+        }
+    }
+    let (mut int_digits, mut frac_digits) = (0usize, 0usize);
+    let mut has_point = false;
+    let mut has_spaces = false;
+    let mut mantissa: u64 = 0;
+    let mut last = i;
+    while i < end {
+        let b = src[i];
+        if b.is_ascii_digit() {
+            if int_digits + frac_digits < 19 {
+                mantissa = mantissa * 10 + u64::from(b - b'0');
+            }
+            if has_point {
+                frac_digits += 1;
+            } else {
+                int_digits += 1;
+            }
+            i += 1;
+            last = i;
+        } else if b == b'.' && !has_point {
+            has_point = true;
+            i += 1;
+            last = i;
+        } else if spaces_inside && (b == b' ' || b == b'\t') {
+            // Spaces count as inside the number only when more of it follows.
+            let j = skip_spaces(i);
+            if j < end && (src[j].is_ascii_digit() || (src[j] == b'.' && !has_point)) {
+                has_spaces = true;
+                i = j;
+            } else {
+                break;
+            }
+        } else {
+            break;
+        }
+    }
+    let value = number_value(parse, int_digits, frac_digits, mantissa, &src[start..last])?;
+    let bits = form_bits(sign, int_digits, frac_digits, has_point, has_spaces);
+    number(value, start, last, bits)
+}
+
+/// How a number was written, packed into [`Number::form`] bits.
+fn form_bits(
+    sign: Option<u8>,
+    int_digits: usize,
+    frac_digits: usize,
+    has_point: bool,
+    has_spaces: bool,
+) -> u64 {
+    // Both digit counts are at most 60 here, so each fits its 8 bits.
+    form::PRESENT
+        | (u64::from(has_point) * form::POINT)
+        | (u64::from(has_spaces) * form::SPACES)
+        | (u64::from(sign == Some(b'+')) * form::PLUS)
+        | (u64::from(sign == Some(b'-')) * form::MINUS)
+        | ((int_digits as u64) << form::INT_SHIFT)
+        | ((frac_digits as u64) << form::FRAC_SHIFT)
+}
+
+/// A [`Number`] of `value` (without its sign) over `start..end`, written as `bits` say.
+#[inline]
+fn number(value: f64, start: usize, end: usize, bits: u64) -> Option<Number> {
+    let value = if bits & form::MINUS != 0 {
+        -value
+    } else {
+        value
+    };
+    Some(Number {
+        value,
+        start: start as u32,
+        end: end as u32,
+        form: NonZeroU64::new(bits)?,
+    })
+}
+
+/// Powers of ten that are exact in an f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-loop path and the byte-by-byte path read every number alike: the same
+    /// end, value and form, on random runs of signs, digits, points, spaces and letters.
+    #[test]
+    fn the_fast_number_path_agrees_with_the_general_one() {
+        let alphabet = b"0123456789..+- \tX";
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let len = 1 + (state % 12) as usize;
+            let text: Vec<u8> = (0..len)
+                .map(|k| alphabet[((state >> (4 * k + 4)) % alphabet.len() as u64) as usize])
+                .collect();
+            for parse in [false, true] {
+                let fast = scan_number(&text, 0, text.len(), true, parse);
+                let general = scan_spaced_number(&text, 0, text.len(), parse);
+                let same = match (fast, general) {
+                    (Some(a), Some(b)) => {
+                        a.range() == b.range()
+                            && a.form == b.form
+                            && (a.value == b.value || a.value.is_nan() && b.value.is_nan())
+                    }
+                    (a, b) => a.is_none() && b.is_none(),
+                };
+                assert!(
+                    same,
+                    "{:?}: {fast:?} vs {general:?}",
+                    String::from_utf8_lossy(&text)
+                );
+            }
+        }
+    }
+}
