@@ -216,13 +216,14 @@ impl Interp<'_> {
         if !self.sort_fast {
             return None;
         }
-        let mut bw = BlockWords::default();
+        // X, Y, Z and R (the last of each letter, as the general way takes it).
+        let mut at: [Option<usize>; 4] = [None; 4];
         for (wi, w) in words.iter().enumerate() {
             let slot = match w.letter {
-                b'X' => Some(&mut bw.axis[0]),
-                b'Y' => Some(&mut bw.axis[1]),
-                b'Z' => Some(&mut bw.axis[2]),
-                b'R' => Some(&mut bw.r_word),
+                b'X' => Some(0),
+                b'Y' => Some(1),
+                b'Z' => Some(2),
+                b'R' => Some(3),
                 // A block number means nothing to the interpreter.
                 b'N' => None,
                 _ => return None,
@@ -233,16 +234,21 @@ impl Interp<'_> {
             if !d.letters[w.letter as usize] || d.repeat_word == Some(w.letter) {
                 return None;
             }
-            if let Some(slot) = slot {
+            if let Some(k) = slot {
                 if !n.has_point() && n.value != 0.0 {
                     return None;
                 }
-                *slot = Some(wi);
+                at[k] = Some(wi);
             }
         }
         self.seen_content = true;
-        bw.tap_axis = bw.axis;
-        Some(bw)
+        let axis = [at[0], at[1], at[2]];
+        Some(BlockWords {
+            axis,
+            tap_axis: axis,
+            r_word: at[3],
+            ..BlockWords::default()
+        })
     }
 
     /// Checks each word against the dialect and sorts out the G and M codes. Modal
