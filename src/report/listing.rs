@@ -75,10 +75,17 @@ impl Decimal {
         match self.value {
             Some(v) if v == n => {}
             Some(v) if v.checked_add(1) == Some(n) => {
-                // Add one: carry through the trailing nines.
+                // Add one: carry through the trailing nines, into a new leading digit
+                // when all were nines (the bytes before `start` are left from longer
+                // numbers, not zeros). `v` < u64::MAX, so it is never twenty nines.
                 let mut i = self.digits.len();
                 loop {
                     i -= 1;
+                    if i < self.start {
+                        self.digits[i] = b'1';
+                        self.start = i;
+                        break;
+                    }
                     if self.digits[i] == b'9' {
                         self.digits[i] = b'0';
                     } else {
@@ -86,7 +93,6 @@ impl Decimal {
                         break;
                     }
                 }
-                self.start = self.start.min(i);
             }
             _ => {
                 let mut m = n;
@@ -345,14 +351,31 @@ mod tests {
         }
     }
 
-    /// The carried decimal text is the number's, counting up, staying, jumping and
-    /// carrying through nines into a new digit.
+    /// The carried decimal text is the number's, counting up, staying, jumping (also
+    /// down, to fewer digits) and carrying through nines into a new digit.
     #[test]
     fn decimal_text_carried_from_row_to_row_is_the_numbers() {
         let mut d = super::Decimal::new();
         let mut seq: Vec<u64> = vec![0, 0, 1, 9, 10, 99, 100, 101, 7, 8, 999_999, 1_000_000];
         seq.extend(0..2_000);
         seq.extend([u64::MAX - 1, u64::MAX, 5, 19, 20, 20, 21]);
+        // A jump down leaves the longer number's digits before the text.
+        seq.extend([123, 9, 10, 11, 5_000, 99, 100, 7_777_777, 999, 1_000, 1_001]);
+        // A random walk: mostly one up or the same, sometimes a jump either way.
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut n = 0u64;
+        for _ in 0..50_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            n = match x % 8 {
+                0 => x % 1_000_000,
+                1 => n / 10,
+                2 => n,
+                _ => n + 1,
+            };
+            seq.push(n);
+        }
         for n in seq {
             assert_eq!(d.of(n), n.to_string());
         }
