@@ -3,14 +3,14 @@
 
 use super::*;
 
-impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Sinumerik drilling calls: the position block places X/Y; a tool-axis shift goes
     /// into the cycle's RFP and DP.
     pub(super) fn call_block(&mut self, v: &BlockView<'_>, ctx: &Ctx) {
         let Some(call) = &v.call else { return };
         let Some(h) = v.holes.first() else { return };
         let t = (self.target)(h);
-        let mut ins = Writer::new(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
+        let mut ins = self.writer(ctx.spaced, ctx.lower, Self::sibling(&ctx.slots));
         if ctx.slots[0].is_some() || ctx.slots[1].is_some() {
             let before = self.cpos;
             for a in 0..2 {
@@ -113,7 +113,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
         match insert {
             None => {
                 for (r, t) in edits {
-                    self.patches.push(Patch { range: r, text: t });
+                    self.patches.push(r, &t);
                 }
             }
             Some((at, nl)) => {
@@ -124,10 +124,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                     args.replace_range(a..b, t);
                 }
                 let text = format!("MCALL {}{}{}", c.name, args, nl);
-                self.patches.push(Patch {
-                    range: at..at,
-                    text,
-                });
+                self.patches.push(at..at, &text);
             }
         }
         written_dz

@@ -22,7 +22,7 @@ pub(super) struct OpenBuf {
     pub(super) moves: Vec<HoleMove>,
 }
 
-impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
+impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Moves the XY of the last positioning block to `xy` (explicit drilling and in-place
     /// drilling calls). Returns false when there is no such block.
     pub(super) fn reposition(&mut self, xy: [f64; 2], range: Range<usize>) -> bool {
@@ -61,13 +61,13 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
             });
             return false;
         };
-        self.patches.drain(pm.patches.clone());
+        self.patches.remove(pm.patches.clone());
         // The positioning block is written in its own units (G20/G21 may stand between it
         // and the plunge): convert the target there and the written values back.
         let to_pm = self.units.factor_to(pm.units);
         let xy = [xy[0] * to_pm, xy[1] * to_pm];
         let here_units = std::mem::replace(&mut self.units, pm.units);
-        let mut ins = Writer::new(pm.spaced, pm.lower, Self::sibling(&pm.slots));
+        let mut ins = self.writer(pm.spaced, pm.lower, Self::sibling(&pm.slots));
         for a in 0..3 {
             let slot = pm.slots[a].as_ref();
             let desired = if a < 2 { Some(xy[a]) } else { pm.orig_after[2] };
@@ -129,7 +129,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, F> {
                 self.cpos[2] = None;
                 continue;
             };
-            let mut ins = Writer::new(m.spaced, m.lower, m.sib);
+            let mut ins = self.writer(m.spaced, m.lower, m.sib);
             let w = match (m.incremental, self.cpos[2]) {
                 (true, None) => None,
                 (inc, before) => {
