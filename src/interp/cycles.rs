@@ -3,7 +3,7 @@
 
 use super::state::{Emit, Interp};
 use super::words::BlockWords;
-use super::{inherit, Block, CycleExec, CycleId, DrillPoint, Lossy, Motion, MAX_REPEAT};
+use super::{inherit, Block, CycleExec, CycleId, DrillPoint, Lossy, Motion, Word, MAX_REPEAT};
 use crate::dialect::{Code, CodeName, IncrementalR, ModeSwitch};
 
 /// The Z, R and repeat count a cycle block drills with, as written or inherited.
@@ -41,6 +41,7 @@ impl Interp<'_> {
     }
 
     /// A cycle block: every word must mean something to the dialect there.
+    #[inline]
     pub(super) fn check_cycle_words(&mut self, b: &Block<'_>) {
         let d = self.d;
         for w in b.words {
@@ -48,14 +49,21 @@ impl Interp<'_> {
                 && d.letters[w.letter as usize]
                 && w.letter.is_ascii_alphabetic()
             {
-                let r = b.tokens[w.tok].range();
-                let help = match (w.letter, d.repeat_word) {
-                    (b'K' | b'L', Some(rw)) => format!("the repeat count of the {} dialect is `{}`{}", d.name, rw as char, if w.letter == b'L' { "; for a Haas control, whose repeat count is L, use --dialect haas" } else { "" }),
-                    _ => "remove it, or list the letter in `cycles.cycle_words` of a dialect file if the control gives it a meaning that does not move the hole".to_string(),
-                };
-                self.err(r.clone(), format!("`{}` has no meaning on a canned-cycle block in the {} dialect, so holecomp cannot tell what the control does with it", Lossy(&b.src[r]), d.name), &help);
+                self.no_cycle_word(b, w);
             }
         }
+    }
+
+    /// The error of a word `w` that means nothing on a canned-cycle block.
+    #[cold]
+    fn no_cycle_word(&mut self, b: &Block<'_>, w: &Word) {
+        let d = self.d;
+        let r = b.tokens[w.tok].range();
+        let help = match (w.letter, d.repeat_word) {
+            (b'K' | b'L', Some(rw)) => format!("the repeat count of the {} dialect is `{}`{}", d.name, rw as char, if w.letter == b'L' { "; for a Haas control, whose repeat count is L, use --dialect haas" } else { "" }),
+            _ => "remove it, or list the letter in `cycles.cycle_words` of a dialect file if the control gives it a meaning that does not move the hole".to_string(),
+        };
+        self.err(r.clone(), format!("`{}` has no meaning on a canned-cycle block in the {} dialect, so holecomp cannot tell what the control does with it", Lossy(&b.src[r]), d.name), &help);
     }
 
     /// A block in cycle mode `code` that names the cycle or an axis: refuses G53 and the
@@ -92,6 +100,7 @@ impl Interp<'_> {
 
     /// A cycle word's value: as given on the block, else the cycle's modal value (its
     /// `bit` set in `inherited`), else an error (`missing`, `hint`) and `None`.
+    #[inline]
     fn given_or_modal(
         &mut self,
         b: &Block<'_>,
@@ -108,8 +117,15 @@ impl Interp<'_> {
             *inherited |= bit;
             return modal;
         }
-        self.err(b.range.clone(), missing.to_string(), hint);
+        self.missing(b, missing, hint);
         None
+    }
+
+    /// The error of a cycle word neither given nor modal (out of the way of the blocks
+    /// that have it).
+    #[cold]
+    fn missing(&mut self, b: &Block<'_>, missing: std::fmt::Arguments<'_>, hint: &str) {
+        self.err(b.range.clone(), missing.to_string(), hint);
     }
 
     /// The Z, R and repeat count of a cycle block, or a refusal (`None`, with its error).

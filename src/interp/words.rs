@@ -5,7 +5,7 @@
 use super::state::Interp;
 use super::{Lossy, Motion, Word};
 use crate::dialect::{code_of, Code, IntegerCoordinates};
-use crate::syntax::{Number, Token, TokenKind};
+use crate::syntax::{Kinds, Number, Token, TokenKind};
 use crate::units::Units;
 
 /// A Sinumerik drilling call written in a block.
@@ -99,38 +99,35 @@ impl Context {
 }
 
 impl Interp<'_> {
-    /// Gathers the address words of a block into `words` (each with the number the lexer
-    /// scanned, `numbers` being in token order) and judges the tokens that are not
-    /// words: identifiers, drilling calls, o-words and values outside a word.
+    /// Judges the tokens of a block that are not words (its `words` the lexer found
+    /// already): identifiers, drilling calls, o-words and values outside a word.
+    /// `kinds` says which kinds of token the block has, so a block of words alone is
+    /// not walked again.
     pub(super) fn gather(
         &mut self,
         src: &[u8],
         tokens: &[Token],
-        numbers: &[(usize, Number)],
-        words: &mut Vec<Word>,
+        kinds: Kinds,
+        words: &[Word],
         assignment: bool,
     ) -> Calls {
         let mut calls = Calls::default();
-        let mut next = 0;
+        if !words.is_empty() {
+            self.seen_content = true;
+        }
+        const JUDGED: Kinds = Kinds::of(&[
+            TokenKind::Ident,
+            TokenKind::OWord,
+            TokenKind::Param,
+            TokenKind::Expr,
+            TokenKind::Number,
+        ]);
+        if !kinds.any(JUDGED) {
+            return calls;
+        }
         for (ti, t) in tokens.iter().enumerate() {
             let r = t.range();
             match t.kind {
-                TokenKind::Word => {
-                    self.seen_content = true;
-                    let letter = src[r.start].to_ascii_uppercase();
-                    let num = match numbers.get(next) {
-                        Some(&(at, n)) if at == ti => {
-                            next += 1;
-                            Some(n)
-                        }
-                        _ => None,
-                    };
-                    words.push(Word {
-                        letter,
-                        tok: ti,
-                        num,
-                    });
-                }
                 TokenKind::Ident => {
                     self.seen_content = true;
                     self.ident(src, tokens, ti, &mut calls);
@@ -191,6 +188,67 @@ impl Interp<'_> {
                 "remove it or put it in a comment",
             );
         }
+    }
+
+    /// The words of a block of literal coordinates alone (`X12.5 Y-3.`, `N20 Z-5.`: the
+    /// letters X, Y, Z and R, each a number that [`Interp::sort_words`] takes as it
+    /// stands, and block numbers), sorted as `sort_words` sorts them, without its checks, which such a
+    /// block passes; `None` for any other block, which goes the general way. `kinds`: the
+    /// kinds of the block's tokens (only words, spaces, comments and the line end here).
+    pub(super) fn coordinates_only(&mut self, kinds: Kinds, words: &[Word]) -> Option<BlockWords> {
+        const NOT_PLAIN: Kinds = Kinds::of(&[
+            TokenKind::Percent,
+            TokenKind::BlockDelete,
+            TokenKind::ProgramNumber,
+            TokenKind::Param,
+            TokenKind::Expr,
+            TokenKind::Ident,
+            TokenKind::Args,
+            TokenKind::Assign,
+            TokenKind::Number,
+            TokenKind::OWord,
+            TokenKind::Error,
+        ]);
+        if kinds.any(NOT_PLAIN) || words.is_empty() {
+            return None;
+        }
+        let d = self.d;
+        if !self.sort_fast {
+            return None;
+        }
+        // X, Y, Z and R (the last of each letter, as the general way takes it).
+        let mut at: [Option<usize>; 4] = [None; 4];
+        for (wi, w) in words.iter().enumerate() {
+            let slot = match w.letter {
+                b'X' => Some(0),
+                b'Y' => Some(1),
+                b'Z' => Some(2),
+                b'R' => Some(3),
+                // A block number means nothing to the interpreter.
+                b'N' => None,
+                _ => return None,
+            };
+            let n = w.num?;
+            // A whole number without a point is the dialect's question (least
+            // increments); the repeat word and unknown letters are checked there too.
+            if !d.letters[w.letter as usize] || d.repeat_word == Some(w.letter) {
+                return None;
+            }
+            if let Some(k) = slot {
+                if !n.has_point() && n.value != 0.0 {
+                    return None;
+                }
+                at[k] = Some(wi);
+            }
+        }
+        self.seen_content = true;
+        let axis = [at[0], at[1], at[2]];
+        Some(BlockWords {
+            axis,
+            tap_axis: axis,
+            r_word: at[3],
+            ..BlockWords::default()
+        })
     }
 
     /// Checks each word against the dialect and sorts out the G and M codes. Modal

@@ -1,9 +1,8 @@
 //! The line lexer. One call lexes one block (up to and including its line end), so the
 //! interpreter can stream a million-line program through a reusable token buffer.
 
-use super::{Diagnostic, Token, TokenKind};
-use std::num::NonZeroU64;
-use std::ops::Range;
+use super::number::{is_space, number_at, scan_number};
+use super::{Diagnostic, Number, Token, TokenKind};
 
 /// The lexical choices that differ between controllers (set by the dialect).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -33,79 +32,6 @@ impl Default for LexOptions {
     }
 }
 
-/// A decimal number as it was written, and its value.
-///
-/// Three words: the value, the byte range, and how it was written packed into one
-/// non-zero word (so `Option<Number>` needs no tag). The interpreter copies a number per
-/// word of every block; written at once, the packed fields do not stall the loads that
-/// follow (a field-by-field copy measured 24 % slower on the 1,000,000-hole program).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Number {
-    /// The value.
-    pub value: f64,
-    start: u32,
-    end: u32,
-    /// [`Form`] bits: digit counts, sign, point, spaces.
-    form: NonZeroU64,
-}
-
-/// The bits of [`Number::form`].
-mod form {
-    /// Always set, so the word is never zero.
-    pub const PRESENT: u64 = 1;
-    pub const POINT: u64 = 1 << 1;
-    pub const SPACES: u64 = 1 << 2;
-    pub const PLUS: u64 = 1 << 3;
-    pub const MINUS: u64 = 1 << 4;
-    /// Digits before the point, from this bit (8 bits; at most 60 digits are accepted).
-    pub const INT_SHIFT: u32 = 8;
-    /// Digits after the point, from this bit.
-    pub const FRAC_SHIFT: u32 = 16;
-}
-
-impl Number {
-    /// The byte range of the number's text (sign to last digit).
-    pub fn range(&self) -> Range<usize> {
-        self.start as usize..self.end as usize
-    }
-
-    /// `b'+'`, `b'-'` or none.
-    pub fn sign(&self) -> Option<u8> {
-        let f = self.form.get();
-        if f & form::MINUS != 0 {
-            Some(b'-')
-        } else if f & form::PLUS != 0 {
-            Some(b'+')
-        } else {
-            None
-        }
-    }
-
-    /// Digits before the decimal point (0 for `.5`).
-    pub fn int_digits(&self) -> usize {
-        ((self.form.get() >> form::INT_SHIFT) & 0xff) as usize
-    }
-
-    /// A decimal point was written.
-    pub fn has_point(&self) -> bool {
-        self.form.get() & form::POINT != 0
-    }
-
-    /// Digits after the decimal point.
-    pub fn frac_digits(&self) -> usize {
-        ((self.form.get() >> form::FRAC_SHIFT) & 0xff) as usize
-    }
-
-    /// Spaces stood inside the number (LinuxCNC).
-    pub fn has_spaces(&self) -> bool {
-        self.form.get() & form::SPACES != 0
-    }
-}
-
-fn is_space(b: u8) -> bool {
-    b == b' ' || b == b'\t'
-}
-
 /// The end of the run of bytes from `i` (before `end`) that `keep` accepts.
 fn run_end(src: &[u8], mut i: usize, end: usize, keep: impl Fn(u8) -> bool) -> usize {
     while i < end && keep(src[i]) {
@@ -113,203 +39,6 @@ fn run_end(src: &[u8], mut i: usize, end: usize, keep: impl Fn(u8) -> bool) -> u
     }
     i
 }
-
-/// Parses a number starting at `start` (a sign, digits, a point), allowing spaces inside
-/// when `spaces_inside` is set. `end` bounds the search (the line end). Returns `None`
-/// when there is no digit.
-pub fn number_at(src: &[u8], start: usize, end: usize, spaces_inside: bool) -> Option<Number> {
-    scan_number(src, start, end, spaces_inside, true)
-}
-
-/// Like [`number_at`]; with `parse` false the value is left at zero (the lexer only
-/// needs where a number ends, and the interpreter parses it once).
-#[inline]
-fn scan_number(
-    src: &[u8],
-    start: usize,
-    end: usize,
-    spaces_inside: bool,
-    parse: bool,
-) -> Option<Number> {
-    // The usual number (`-12.345`, no space inside) in two tight digit loops; a space
-    // that more of the number follows goes the general way.
-    let mut i = start;
-    let mut sign = None;
-    if i < end && (src[i] == b'+' || src[i] == b'-') {
-        sign = Some(src[i]);
-        i += 1;
-    }
-    // Exact while at most 15 digits were read, the only case in which it is used.
-    let mut mantissa: u64 = 0;
-    let int_start = i;
-    while i < end && src[i].is_ascii_digit() {
-        mantissa = mantissa
-            .wrapping_mul(10)
-            .wrapping_add(u64::from(src[i] - b'0'));
-        i += 1;
-    }
-    let int_digits = i - int_start;
-    let has_point = i < end && src[i] == b'.';
-    let mut frac_digits = 0;
-    if has_point {
-        i += 1;
-        let frac_start = i;
-        while i < end && src[i].is_ascii_digit() {
-            mantissa = mantissa
-                .wrapping_mul(10)
-                .wrapping_add(u64::from(src[i] - b'0'));
-            i += 1;
-        }
-        frac_digits = i - frac_start;
-    }
-    if spaces_inside && i < end && is_space(src[i]) {
-        let mut j = i;
-        while j < end && is_space(src[j]) {
-            j += 1;
-        }
-        if j < end && (src[j].is_ascii_digit() || (src[j] == b'.' && !has_point)) {
-            return scan_spaced_number(src, start, end, parse);
-        }
-    }
-    let value = number_value(parse, int_digits, frac_digits, mantissa, &src[start..i])?;
-    let bits = form_bits(sign, int_digits, frac_digits, has_point, false);
-    number(value, start, i, bits)
-}
-
-/// The value of a number of `int_digits` + `frac_digits` digits whose digits read as
-/// the integer `mantissa` (`text` is the number as written, for the long path); `None`
-/// for no digits or more than 60. Without `parse`, 0 (only the form is wanted).
-#[inline]
-fn number_value(
-    parse: bool,
-    int_digits: usize,
-    frac_digits: usize,
-    mantissa: u64,
-    text: &[u8],
-) -> Option<f64> {
-    let digits = int_digits + frac_digits;
-    if digits == 0 || digits > 60 {
-        return None;
-    }
-    Some(if !parse {
-        0.0
-    } else if digits <= 15 && frac_digits < POW10.len() {
-        // Mantissa and power of ten are exact in an f64, so one division rounds
-        // correctly (Clinger's fast path).
-        mantissa as f64 / POW10[frac_digits]
-    } else {
-        long_value(text)?
-    })
-}
-
-/// The value of a number of more than 15 digits: Rust's float syntax accepts `.5` and
-/// `5.` as written (signs and spaces are dropped; the caller applies the sign).
-fn long_value(text: &[u8]) -> Option<f64> {
-    let text: String = text
-        .iter()
-        .filter(|b| b.is_ascii_digit() || **b == b'.')
-        .map(|&b| b as char)
-        .collect();
-    text.parse::<f64>().ok()
-}
-
-/// A number in which spaces stand (LinuxCNC `X- 1 2.5`): [`scan_number`] byte by byte.
-fn scan_spaced_number(src: &[u8], start: usize, end: usize, parse: bool) -> Option<Number> {
-    let spaces_inside = true;
-    let mut i = start;
-    let mut sign = None;
-    let skip_spaces = |mut j: usize| {
-        while j < end && (src[j] == b' ' || src[j] == b'\t') {
-            j += 1;
-        }
-        j
-    };
-    if i < end && (src[i] == b'+' || src[i] == b'-') {
-        sign = Some(src[i]);
-        i += 1;
-        if spaces_inside {
-            i = skip_spaces(i);
-        }
-    }
-    let (mut int_digits, mut frac_digits) = (0usize, 0usize);
-    let mut has_point = false;
-    let mut has_spaces = false;
-    let mut mantissa: u64 = 0;
-    let mut last = i;
-    while i < end {
-        let b = src[i];
-        if b.is_ascii_digit() {
-            if int_digits + frac_digits < 19 {
-                mantissa = mantissa * 10 + u64::from(b - b'0');
-            }
-            if has_point {
-                frac_digits += 1;
-            } else {
-                int_digits += 1;
-            }
-            i += 1;
-            last = i;
-        } else if b == b'.' && !has_point {
-            has_point = true;
-            i += 1;
-            last = i;
-        } else if spaces_inside && (b == b' ' || b == b'\t') {
-            // Spaces count as inside the number only when more of it follows.
-            let j = skip_spaces(i);
-            if j < end && (src[j].is_ascii_digit() || (src[j] == b'.' && !has_point)) {
-                has_spaces = true;
-                i = j;
-            } else {
-                break;
-            }
-        } else {
-            break;
-        }
-    }
-    let value = number_value(parse, int_digits, frac_digits, mantissa, &src[start..last])?;
-    let bits = form_bits(sign, int_digits, frac_digits, has_point, has_spaces);
-    number(value, start, last, bits)
-}
-
-/// How a number was written, packed into [`Number::form`] bits.
-fn form_bits(
-    sign: Option<u8>,
-    int_digits: usize,
-    frac_digits: usize,
-    has_point: bool,
-    has_spaces: bool,
-) -> u64 {
-    // Both digit counts are at most 60 here, so each fits its 8 bits.
-    form::PRESENT
-        | (u64::from(has_point) * form::POINT)
-        | (u64::from(has_spaces) * form::SPACES)
-        | (u64::from(sign == Some(b'+')) * form::PLUS)
-        | (u64::from(sign == Some(b'-')) * form::MINUS)
-        | ((int_digits as u64) << form::INT_SHIFT)
-        | ((frac_digits as u64) << form::FRAC_SHIFT)
-}
-
-/// A [`Number`] of `value` (without its sign) over `start..end`, written as `bits` say.
-#[inline]
-fn number(value: f64, start: usize, end: usize, bits: u64) -> Option<Number> {
-    let value = if bits & form::MINUS != 0 {
-        -value
-    } else {
-        value
-    };
-    Some(Number {
-        value,
-        start: start as u32,
-        end: end as u32,
-        form: NonZeroU64::new(bits)?,
-    })
-}
-
-/// Powers of ten that are exact in an f64.
-const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-];
 
 fn line_end(src: &[u8], pos: usize) -> usize {
     memchr_newline(&src[pos..]).map_or(src.len(), |k| pos + k)
@@ -319,19 +48,79 @@ fn memchr_newline(s: &[u8]) -> Option<usize> {
     memchr::memchr2(b'\n', b'\r', s)
 }
 
-struct Lexer<'a, 'b> {
+/// Receives each word of a block as the lexer finds it: the interpreter's word buffer,
+/// so a number goes from the digit loop to the block's words in one store.
+pub(crate) trait WordSink {
+    /// Whether the values are wanted (else a number is only delimited).
+    const VALUES: bool;
+    /// A word: the index of its token, its letter as written, its value when it is a
+    /// literal number (and [`WordSink::VALUES`] is set).
+    fn word(&mut self, tok: usize, letter: u8, num: Option<Number>);
+}
+
+/// Wants no words ([`lex_line`]).
+struct NoWords;
+
+impl WordSink for NoWords {
+    const VALUES: bool = false;
+    #[inline]
+    fn word(&mut self, _: usize, _: u8, _: Option<Number>) {}
+}
+
+/// The kinds of the tokens of one block, as a set (bit `1 << kind as u32`), so the
+/// interpreter asks "is there an assignment, an identifier, anything at all?" without
+/// walking the tokens again.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Kinds(u32);
+
+impl Kinds {
+    /// Whether a token of `kind` is in the block.
+    pub(crate) fn has(self, kind: TokenKind) -> bool {
+        self.0 & (1 << kind as u32) != 0
+    }
+
+    /// The set of `kinds` (for a constant that [`Kinds::any`] tests in one step).
+    pub(crate) const fn of(kinds: &[TokenKind]) -> Kinds {
+        let mut bits = 0;
+        let mut i = 0;
+        while i < kinds.len() {
+            bits |= 1 << kinds[i] as u32;
+            i += 1;
+        }
+        Kinds(bits)
+    }
+
+    /// Whether a token of any of the kinds in `set` is in the block.
+    pub(crate) fn any(self, set: Kinds) -> bool {
+        self.0 & set.0 != 0
+    }
+
+    /// Whether the block has a token other than spaces, comments and its line end.
+    pub(crate) fn significant(self) -> bool {
+        let blank = (1 << TokenKind::Space as u32)
+            | (1 << TokenKind::Comment as u32)
+            | (1 << TokenKind::Newline as u32);
+        self.0 & !blank != 0
+    }
+}
+
+struct Lexer<'a, 'b, W> {
     src: &'a [u8],
     end: usize,
     opts: &'a LexOptions,
     tokens: &'b mut Vec<Token>,
     diags: &'b mut Vec<Diagnostic>,
-    /// Where to hand over the value of each numeric word (token index, number), so the
-    /// interpreter need not scan it again.
-    numbers: Option<&'b mut Vec<(usize, Number)>>,
+    /// Where each word goes as it is found, with its value, so the interpreter need not
+    /// scan it again.
+    words: &'b mut W,
+    /// The kinds of the tokens pushed.
+    kinds: u32,
 }
 
-impl Lexer<'_, '_> {
+impl<W: WordSink> Lexer<'_, '_, W> {
+    #[inline]
     fn push(&mut self, kind: TokenKind, start: usize, end: usize) {
+        self.kinds |= 1 << kind as u32;
         if kind == TokenKind::Error {
             if let Some(last) = self.tokens.last_mut() {
                 if last.kind == TokenKind::Error && last.end as usize == start {
@@ -396,13 +185,7 @@ impl Lexer<'_, '_> {
             b'#' => Some((self.param_end(i), None)),
             b'[' => self.balanced(i, b'[', b']').map(|e| (e, None)),
             b'0'..=b'9' | b'.' | b'+' | b'-' => {
-                let n = scan_number(
-                    src,
-                    i,
-                    self.end,
-                    self.opts.spaces_in_words,
-                    self.numbers.is_some(),
-                )?;
+                let n = scan_number(src, i, self.end, self.opts.spaces_in_words, W::VALUES)?;
                 Some((n.end as usize, Some(n)))
             }
             b'=' if self.opts.assign_words && i == letter_at + 1 => {
@@ -424,9 +207,7 @@ impl Lexer<'_, '_> {
                 if j == i + 1 {
                     None
                 } else {
-                    let n = self
-                        .numbers
-                        .is_some()
+                    let n = W::VALUES
                         .then(|| number_at(src, i + 1, j, false).filter(|n| n.end as usize == j))
                         .flatten();
                     Some((j, n))
@@ -458,9 +239,10 @@ impl Lexer<'_, '_> {
         j
     }
 
-    fn run(&mut self, mut i: usize) {
+    /// The general lexer, from `i` to the line end; `at_block_start`: no token but
+    /// spaces stands before `i` in the block.
+    fn run(&mut self, mut i: usize, mut at_block_start: bool) {
         let src = self.src;
-        let mut at_block_start = true;
         while i < self.end {
             let b = src[i];
             let start = i;
@@ -563,7 +345,7 @@ impl Lexer<'_, '_> {
                         Some((e, n)) => {
                             i = e;
                             self.push(TokenKind::Word, start, i);
-                            self.hand_over_number(n);
+                            self.hand_over(b, n);
                         }
                         None => {
                             i += 1;
@@ -657,7 +439,7 @@ impl Lexer<'_, '_> {
                         i = e;
                     } else {
                         self.push(TokenKind::Word, start, i);
-                        self.hand_over_number(n);
+                        self.hand_over(b, n);
                     }
                 }
                 None => {
@@ -674,12 +456,82 @@ impl Lexer<'_, '_> {
         i
     }
 
-    /// Gives the value of the word just pushed to the caller that asked for numbers.
+    /// Gives the word just pushed (its letter `letter`, its value `n`) to the sink.
     #[inline]
-    fn hand_over_number(&mut self, n: Option<Number>) {
-        if let (Some(nums), Some(n)) = (self.numbers.as_mut(), n) {
-            nums.push((self.tokens.len() - 1, n));
+    fn hand_over(&mut self, letter: u8, n: Option<Number>) {
+        self.words.word(self.tokens.len() - 1, letter, n);
+    }
+
+    /// The usual shape of a block in one pass, without first finding its line end:
+    /// address words with literal numbers (`X12.5`), spaces, `( )` and `;` comments and
+    /// the line end, pushed as the general lexer pushes them. At the first byte that
+    /// could mean anything else (another token, an error, a number with spaces inside,
+    /// a value after a space) it stops at that token's start: `Err(i)` with `i` where
+    /// the general lexer goes on (the tokens before it are the ones it would have made,
+    /// for it looks at nothing before a token but whether one stood there). `Ok(next)`
+    /// when the block is done, `next` being the offset of the next block.
+    #[inline]
+    fn fast(&mut self, pos: usize) -> Result<usize, usize> {
+        let src = self.src;
+        let n = src.len();
+        let mut i = pos;
+        while i < n {
+            let b = src[i];
+            let start = i;
+            match b {
+                b' ' | b'\t' => {
+                    i = run_end(src, i, n, is_space);
+                    self.push(TokenKind::Space, start, i);
+                }
+                b'\n' => {
+                    self.push(TokenKind::Newline, start, i + 1);
+                    return Ok(i + 1);
+                }
+                b'\r' => {
+                    let nl = if src.get(i + 1) == Some(&b'\n') { 2 } else { 1 };
+                    self.push(TokenKind::Newline, start, i + nl);
+                    return Ok(i + nl);
+                }
+                b'(' if self.opts.paren_comments => {
+                    match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
+                        Some(k) if src[i + k] == b')' => {
+                            i += k + 1;
+                            self.push(TokenKind::Comment, start, i);
+                        }
+                        _ => return Err(start),
+                    }
+                }
+                b';' if self.opts.semicolon_comments => {
+                    i = line_end(src, i);
+                    self.push(TokenKind::Comment, start, i);
+                }
+                _ if b.is_ascii_alphabetic() => {
+                    // One letter and a number right after it; `o` words and letters
+                    // followed by anything else go the general way.
+                    let Some(&v) = src.get(i + 1) else {
+                        return Err(start);
+                    };
+                    if !(v.is_ascii_digit() || v == b'.' || v == b'+' || v == b'-')
+                        || (self.opts.o_words && (b == b'o' || b == b'O'))
+                    {
+                        return Err(start);
+                    }
+                    let Some(num) =
+                        scan_number(src, i + 1, n, self.opts.spaces_in_words, W::VALUES)
+                    else {
+                        return Err(start);
+                    };
+                    i = num.end as usize;
+                    if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
+                        return Err(start);
+                    }
+                    self.push(TokenKind::Word, start, i);
+                    self.hand_over(b, Some(num));
+                }
+                _ => return Err(start),
+            }
         }
+        Ok(n)
     }
 
     fn malformed_end(&self, mut i: usize) -> usize {
@@ -715,30 +567,42 @@ pub fn lex_line(
     tokens: &mut Vec<Token>,
     diags: &mut Vec<Diagnostic>,
 ) -> usize {
-    lex_line_numbers(src, pos, opts, tokens, diags, None)
+    lex_line_words(src, pos, opts, tokens, diags, &mut NoWords).0
 }
 
-/// [`lex_line`], also handing over the value of every numeric word as (index of its
-/// token in `tokens`, number), so the interpreter scans each number once.
-pub fn lex_line_numbers<'b>(
+/// [`lex_line`], also handing every word to `words` as it is found (with its value,
+/// when the sink wants values), so the interpreter scans each number once. Returns the
+/// offset of the next block and the kinds of the block's tokens.
+#[inline]
+pub(crate) fn lex_line_words<W: WordSink>(
     src: &[u8],
     pos: usize,
     opts: &LexOptions,
-    tokens: &'b mut Vec<Token>,
-    diags: &'b mut Vec<Diagnostic>,
-    numbers: Option<&'b mut Vec<(usize, Number)>>,
-) -> usize {
-    let end = line_end(src, pos);
+    tokens: &mut Vec<Token>,
+    diags: &mut Vec<Diagnostic>,
+    words: &mut W,
+) -> (usize, Kinds) {
     let mut lx = Lexer {
         src,
-        end,
+        end: src.len(),
         opts,
         tokens,
         diags,
-        numbers,
+        words,
+        kinds: 0,
     };
-    lx.run(pos);
-    if end < src.len() {
+    let first = lx.tokens.len();
+    let at = match lx.fast(pos) {
+        Ok(next) => return (next, Kinds(lx.kinds)),
+        Err(at) => at,
+    };
+    let end = line_end(src, at);
+    lx.end = end;
+    let at_block_start = lx.tokens[first..]
+        .iter()
+        .all(|t| t.kind == TokenKind::Space);
+    lx.run(at, at_block_start);
+    let next = if end < src.len() {
         let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
             2
         } else {
@@ -748,44 +612,168 @@ pub fn lex_line_numbers<'b>(
         end + nl
     } else {
         end
-    }
+    };
+    (next, Kinds(lx.kinds))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The two-loop path and the byte-by-byte path read every number alike: the same
-    /// end, value and form, on random runs of signs, digits, points, spaces and letters.
+    /// Collects the words for the tests.
+    impl WordSink for Vec<(usize, u8, Option<Number>)> {
+        const VALUES: bool = true;
+        fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
+            self.push((tok, letter, num));
+        }
+    }
+
+    /// Lexed words, for comparing: token index, letter and the number's bits.
+    type Words = Vec<(usize, u8, Option<Number>)>;
+
+    /// Every block of `src` by the general lexer alone (no fast path).
+    fn general(src: &[u8], opts: &LexOptions) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>) {
+        let (mut tokens, mut diags, mut words, mut kinds) = (vec![], vec![], vec![], vec![]);
+        let mut pos = 0;
+        while pos < src.len() {
+            let end = line_end(src, pos);
+            let mut lx = Lexer {
+                src,
+                end,
+                opts,
+                tokens: &mut tokens,
+                diags: &mut diags,
+                words: &mut words,
+                kinds: 0,
+            };
+            lx.run(pos, true);
+            pos = if end < src.len() {
+                let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
+                    2
+                } else {
+                    1
+                };
+                lx.push(TokenKind::Newline, end, end + nl);
+                end + nl
+            } else {
+                end
+            };
+            kinds.push(lx.kinds);
+        }
+        (tokens, diags, words, kinds)
+    }
+
+    /// Every block of `src` as the interpreter lexes it (fast path first).
+    fn fused(src: &[u8], opts: &LexOptions) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>) {
+        let (mut tokens, mut diags, mut words, mut kinds) = (vec![], vec![], vec![], vec![]);
+        let mut pos = 0;
+        while pos < src.len() {
+            let (next, k) = lex_line_words(src, pos, opts, &mut tokens, &mut diags, &mut words);
+            kinds.push(k.0);
+            pos = next;
+        }
+        (tokens, diags, words, kinds)
+    }
+
+    /// The one-pass path for the usual block makes exactly the tokens, words, values,
+    /// diagnostics and kinds the general lexer makes, on random programs of the bytes
+    /// that decide between them, in every lexical choice of the dialects.
     #[test]
-    fn the_fast_number_path_agrees_with_the_general_one() {
-        let alphabet = b"0123456789..+- \tX";
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        for _ in 0..200_000 {
+    fn the_fast_block_path_agrees_with_the_general_lexer() {
+        let alphabet: &[&[u8]] = &[
+            b"X",
+            b"y",
+            b"O",
+            b"o",
+            b"G",
+            b"N",
+            b"1",
+            b"25",
+            b"0",
+            b".",
+            b"-",
+            b"+",
+            b" ",
+            b"\t",
+            b"(",
+            b")",
+            b";",
+            b"\n",
+            b"\r",
+            b"\r\n",
+            b"%",
+            b"/",
+            b"#",
+            b"[",
+            b"]",
+            b"=",
+            b"@",
+            b"_",
+            b"\xe9",
+            b"12345678901234567",
+            b"MCALL",
+            b"X12.5",
+            b"Y-.5 ",
+            b"Z1.",
+        ];
+        let options = [
+            LexOptions::default(),
+            LexOptions {
+                spaces_in_words: false,
+                ..LexOptions::default()
+            },
+            LexOptions {
+                paren_comments: false,
+                assign_words: true,
+                spaces_in_words: false,
+                ..LexOptions::default()
+            },
+            LexOptions {
+                o_words: true,
+                semicolon_comments: false,
+                ..LexOptions::default()
+            },
+        ];
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = || {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
-            let len = 1 + (state % 12) as usize;
-            let text: Vec<u8> = (0..len)
-                .map(|k| alphabet[((state >> (4 * k + 4)) % alphabet.len() as u64) as usize])
+            state
+        };
+        for case in 0..40_000 {
+            let len = (next() % 24) as usize;
+            let src: Vec<u8> = (0..len)
+                .flat_map(|_| {
+                    alphabet[(next() % alphabet.len() as u64) as usize]
+                        .iter()
+                        .copied()
+                })
                 .collect();
-            for parse in [false, true] {
-                let fast = scan_number(&text, 0, text.len(), true, parse);
-                let general = scan_spaced_number(&text, 0, text.len(), parse);
-                let same = match (fast, general) {
+            let opts = &options[case % options.len()];
+            let (gt, gd, gw, gk) = general(&src, opts);
+            let (ft, fd, fw, fk) = fused(&src, opts);
+            let shown = String::from_utf8_lossy(&src);
+            assert_eq!(ft, gt, "tokens of {shown:?} with {opts:?}");
+            assert_eq!(fk, gk, "kinds of {shown:?} with {opts:?}");
+            assert_eq!(fw.len(), gw.len(), "words of {shown:?}");
+            for (f, g) in fw.iter().zip(&gw) {
+                let same_num = match (f.2, g.2) {
                     (Some(a), Some(b)) => {
                         a.range() == b.range()
                             && a.form == b.form
-                            && (a.value == b.value || a.value.is_nan() && b.value.is_nan())
+                            && a.value.to_bits() == b.value.to_bits()
                     }
                     (a, b) => a.is_none() && b.is_none(),
                 };
                 assert!(
-                    same,
-                    "{:?}: {fast:?} vs {general:?}",
-                    String::from_utf8_lossy(&text)
+                    f.0 == g.0 && f.1 == g.1 && same_num,
+                    "word {f:?} vs {g:?} of {shown:?}"
                 );
             }
+            let fd: Vec<_> = fd.iter().map(|d| format!("{d:?}")).collect();
+            let gd: Vec<_> = gd.iter().map(|d| format!("{d:?}")).collect();
+            assert_eq!(fd, gd, "diagnostics of {shown:?} with {opts:?}");
         }
     }
 }
