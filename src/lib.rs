@@ -65,6 +65,8 @@
 #![warn(clippy::too_many_lines)]
 // A type a public item hands out can be named by the embedder who receives it.
 #![warn(unnameable_types)]
+// An item the crate root cannot reach is `pub(crate)`, so `pub` means public API.
+#![warn(unreachable_pub)]
 
 pub mod correct;
 pub mod dialect;

@@ -4,7 +4,7 @@ use super::{
     dialect_for, print_diagnostics, read_program, to_stderr, to_stdout, ColorWhen, CorrectArgs,
     Failure,
 };
-use holecomp::correct::{self as job, DiffSink, Job, Models, Output, Refusal, Sinks};
+use holecomp::correct::{DiffSink, Job, Models, Output, Refusal, Sinks};
 use holecomp::io::staged::{identity, staged_error};
 use holecomp::io::{Stage, Staged};
 use holecomp::report::{diff::Color, Report};
@@ -498,7 +498,7 @@ pub fn fit(
     let models = Models::fit(&side)?;
     let study = match (&side.axis, grid_study) {
         (Some(a), true) => {
-            let opts = job::axis_options(a);
+            let opts = a.options();
             let t = threshold.unwrap_or(a.grid_threshold);
             Some(
                 holecomp::model::axis::grid_study_in(&a.tracker, &opts, t, side.units.name())

@@ -17,7 +17,7 @@ mod stamp;
 mod tally;
 
 pub use job::{DiffSink, Job, Output, Sinks, Tamper};
-pub use models::{axis_options, ModelError, Models};
+pub use models::{ModelError, Models};
 pub use readback::{verify, verify_with};
 pub use stamp::{find_stamp, stamp_line, stamp_offset, Stamp, FINGERPRINT_DIGITS};
 pub use tally::Tally;
@@ -287,7 +287,7 @@ impl FrontEnd for WordAddress<'_> {
 /// The flag of a hole whose 2σ (`sigma` in sidecar units) exceeds `[limits]
 /// max_uncertainty`; the hole is still corrected (the flag asks for a look, as the
 /// uncertainty is of the correction, not a refusal of it).
-pub fn uncertainty_flag(sigma: f64, limit: f64, units: Units) -> Option<String> {
+pub(crate) fn uncertainty_flag(sigma: f64, limit: f64, units: Units) -> Option<String> {
     (2.0 * sigma > limit).then(|| {
         format!(
             "2σ = {:.4} {units} exceeds [limits] max_uncertainty = {limit} {units}",

@@ -1,6 +1,6 @@
 //! The fitted models of a sidecar, as one bundle the job evaluates per hole.
 
-use crate::model::axis::{AxisError, AxisFit, AxisOptions};
+use crate::model::axis::{AxisError, AxisFit};
 use crate::model::workpiece::{FitError, WorkpieceFit};
 use crate::sidecar::Sidecar;
 use std::path::PathBuf;
@@ -57,7 +57,7 @@ impl Models {
         };
         let axis = match &sidecar.axis {
             Some(a) => {
-                let opts = axis_options(a);
+                let opts = a.options();
                 Some(
                     AxisFit::fit(&a.tracker, &opts).map_err(|source| ModelError::Axis {
                         csv: a.csv.clone(),
@@ -73,16 +73,5 @@ impl Models {
     /// Whether any model is on.
     pub fn any(&self) -> bool {
         self.workpiece.is_some() || self.axis.is_some()
-    }
-}
-
-/// The axis-fit options of a sidecar's `[axis]` table.
-pub fn axis_options(a: &crate::sidecar::AxisConfig) -> AxisOptions {
-    AxisOptions {
-        order: a.order,
-        components: a.components,
-        outside: a.outside,
-        grid_threshold: a.grid_threshold,
-        residual: a.residual.clone(),
     }
 }

@@ -68,7 +68,7 @@ pub struct Stamp {
 
 impl Stamp {
     /// The stamp of a correction of a program with `program_sha256` by these inputs.
-    pub fn new(program_sha256: &str, inputs: &[InputFile]) -> Stamp {
+    pub(crate) fn new(program_sha256: &str, inputs: &[InputFile]) -> Stamp {
         Stamp {
             line: 0,
             version: VERSION.to_string(),
@@ -87,7 +87,7 @@ impl Stamp {
     }
 
     /// The stamp's text, without comment delimiters.
-    pub fn text(&self) -> String {
+    pub(crate) fn text(&self) -> String {
         let mut t = format!(
             "holecomp {} program-sha256={} measurements-sha256={}",
             self.version, self.program_sha256, self.measurements_sha256

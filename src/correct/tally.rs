@@ -79,7 +79,7 @@ pub(crate) struct Figures {
 
 impl Tally {
     /// How many of the worst holes a limits refusal names.
-    pub const WORST: usize = 5;
+    pub(crate) const WORST: usize = 5;
 
     /// Counts one evaluated hole; `su` is the sidecar's units, `limit` its `[limits]
     /// max_correction`.

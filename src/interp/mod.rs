@@ -58,13 +58,13 @@ impl CycleId {
 /// Bits of [`DrillPoint::inherited`].
 pub(crate) mod inherit {
     /// X came from the modal state.
-    pub const X: u8 = 1;
+    pub(crate) const X: u8 = 1;
     /// Y came from the modal state.
-    pub const Y: u8 = 2;
+    pub(crate) const Y: u8 = 2;
     /// Z came from the modal state.
-    pub const Z: u8 = 4;
+    pub(crate) const Z: u8 = 4;
     /// R came from the modal state.
-    pub const R: u8 = 8;
+    pub(crate) const R: u8 = 8;
 }
 
 /// One drilling operation.
@@ -90,7 +90,7 @@ pub struct DrillPoint {
     pub r: f64,
     /// Program units in force at the hole.
     pub units: Units,
-    /// Which values were inherited modally ([`inherit`] bits).
+    /// Which values were inherited modally (bits X = 1, Y = 2, Z = 4, R = 8).
     pub inherited: u8,
     /// Which repeat of its block (0 for the first; K/L repeats count up).
     pub repeat: u32,
@@ -239,7 +239,7 @@ pub trait Observer {
 
 /// Collects the holes of a program.
 #[derive(Default)]
-pub struct HoleCollector {
+pub(crate) struct HoleCollector {
     /// The holes, in program order.
     pub holes: Vec<DrillPoint>,
 }
@@ -309,7 +309,7 @@ pub fn holes(src: &[u8], dialect: &Dialect) -> (Vec<DrillPoint>, Outcome) {
 }
 
 /// The largest repeat count (Fanuc K, LinuxCNC and Haas L) a control accepts.
-pub const MAX_REPEAT: f64 = 9999.0;
+pub(crate) const MAX_REPEAT: f64 = 9999.0;
 
 /// The block being interpreted, as every part of the interpreter sees it.
 struct Block<'a> {

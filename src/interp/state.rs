@@ -64,7 +64,7 @@ impl State {
 
     /// Switches to units `u`: every known position and the cycle's absolute data are
     /// converted (stored increments are not, as the controls do).
-    pub fn set_units(&mut self, u: Units) {
+    pub(super) fn set_units(&mut self, u: Units) {
         if u == self.units {
             return;
         }
@@ -122,7 +122,7 @@ pub(super) struct Interp<'d> {
 
 impl<'d> Interp<'d> {
     /// The interpreter at the start of a program.
-    pub fn new(d: &'d Dialect) -> Interp<'d> {
+    pub(super) fn new(d: &'d Dialect) -> Interp<'d> {
         Interp {
             d,
             st: State::new(d),
@@ -139,14 +139,14 @@ impl<'d> Interp<'d> {
         }
     }
 
-    pub fn err(&mut self, range: Range<usize>, msg: String, help: &str) {
+    pub(super) fn err(&mut self, range: Range<usize>, msg: String, help: &str) {
         self.diags
             .push(Diagnostic::error(range, msg).with_help(help));
     }
 
     /// A hole drilled by the block at `start`, in the units in force; past
     /// `Dialect::max_holes` it is only counted. `p` is X, Y, Z (bottom) and R.
-    pub fn emit(&mut self, holes: &mut Vec<DrillPoint>, at: Emit, p: [f64; 4]) {
+    pub(super) fn emit(&mut self, holes: &mut Vec<DrillPoint>, at: Emit, p: [f64; 4]) {
         if self.holes_emitted >= self.d.max_holes {
             self.over_limit += 1;
             self.over_at.get_or_insert(at.start);
@@ -170,7 +170,7 @@ impl<'d> Interp<'d> {
 
     /// Ends the open explicit plunge, if any: a hole (pushed to `holes`) unless
     /// `milling`.
-    pub fn close_hole(
+    pub(super) fn close_hole(
         &mut self,
         holes: &mut Vec<DrillPoint>,
         milling: bool,
@@ -207,7 +207,13 @@ impl<'d> Interp<'d> {
 
     /// At the end of the program, the open explicit plunge is a hole: shown to `obs` in
     /// an empty block at `at`.
-    pub fn finish_hole(&mut self, src: &[u8], at: usize, line: u32, obs: &mut impl Observer) {
+    pub(super) fn finish_hole(
+        &mut self,
+        src: &[u8],
+        at: usize,
+        line: u32,
+        obs: &mut impl Observer,
+    ) {
         let mut holes = Vec::new();
         let Some(closes) = self.close_hole(&mut holes, false, false) else {
             return;

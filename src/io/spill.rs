@@ -25,10 +25,10 @@ pub(crate) struct Spill {
 
 impl Spill {
     /// How much stays in memory before it goes to the store.
-    pub const LIMIT: usize = 1 << 20;
+    pub(crate) const LIMIT: usize = 1 << 20;
 
     /// An empty buffer spilling into `store` (none: it only grows).
-    pub fn new(store: Option<Box<dyn Scratch>>) -> Spill {
+    pub(crate) fn new(store: Option<Box<dyn Scratch>>) -> Spill {
         Spill {
             buf: Vec::new(),
             store,
@@ -37,12 +37,12 @@ impl Spill {
     }
 
     /// The in-memory end, to append to.
-    pub fn buf(&mut self) -> &mut Vec<u8> {
+    pub(crate) fn buf(&mut self) -> &mut Vec<u8> {
         &mut self.buf
     }
 
     /// Moves the buffer to the store when it has passed the limit.
-    pub fn relieve(&mut self) -> std::io::Result<()> {
+    pub(crate) fn relieve(&mut self) -> std::io::Result<()> {
         if self.buf.len() < Self::LIMIT {
             return Ok(());
         }
@@ -55,7 +55,7 @@ impl Spill {
     }
 
     /// Writes everything held, in order, to `to`, and empties the buffer for reuse.
-    pub fn drain_to(&mut self, to: &mut dyn Write) -> std::io::Result<()> {
+    pub(crate) fn drain_to(&mut self, to: &mut dyn Write) -> std::io::Result<()> {
         if self.spilled > 0 {
             if let Some(store) = &mut self.store {
                 store.flush()?;
@@ -80,7 +80,7 @@ impl Spill {
 
     /// Everything held, in order, as a reader (the store from its start, then the
     /// buffer); the buffer is not emptied.
-    pub fn reader(&mut self) -> std::io::Result<impl Read + '_> {
+    pub(crate) fn reader(&mut self) -> std::io::Result<impl Read + '_> {
         let stored: Box<dyn Read + '_> = match &mut self.store {
             Some(store) if self.spilled > 0 => {
                 store.flush()?;

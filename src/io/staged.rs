@@ -108,7 +108,7 @@ fn special_tail(written: &[PathBuf]) -> String {
 }
 
 /// The folder a target is staged in: its parent, or `.` for a bare file name.
-pub fn dir_of(path: &Path) -> PathBuf {
+pub(crate) fn dir_of(path: &Path) -> PathBuf {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -190,7 +190,7 @@ impl Stage {
     }
 
     /// Everything written so far, read back from the temporary file.
-    pub fn read_back(&mut self) -> std::io::Result<Vec<u8>> {
+    pub(crate) fn read_back(&mut self) -> std::io::Result<Vec<u8>> {
         use std::io::{Read, Seek, SeekFrom};
         let r = match &mut self.to {
             StageTo::Memory(v) => return Ok(v.clone()),
@@ -272,7 +272,7 @@ impl Staged {
     /// buffer, straight into the temporary file), so an output need not be held in
     /// memory whole. A device or pipe target gets them after the commit, so they are
     /// kept in memory for it. An error of `write` stages nothing.
-    pub fn add_with(
+    pub(crate) fn add_with(
         &mut self,
         path: &Path,
         write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,

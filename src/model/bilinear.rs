@@ -473,7 +473,7 @@ impl BilinearSurface {
         let (ci, cm) = cluster(&a, 0.02 * spread[0]);
         let (ri, rm) = cluster(&b, 0.02 * spread[1]);
         let (cols, rows) = (cm.len(), rm.len());
-        let names = ["x", "y", "z"];
+        let names = super::AXIS_NAMES;
         let fmt = |m: &[f64]| {
             m.iter()
                 .map(|v| format!("{v:.3}"))

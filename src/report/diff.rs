@@ -101,7 +101,7 @@ pub fn unified(
     out
 }
 
-/// [`unified`], written to `to` as it is produced (through a [`Stream`]).
+/// [`unified`], written to `to` as it is produced (one change and one hunk open at a time).
 pub fn write_unified(
     to: &mut dyn Write,
     old: &[u8],
@@ -176,7 +176,7 @@ pub(crate) struct Stream<'s, 'w> {
 impl<'s, 'w> Stream<'s, 'w> {
     /// A diff of `old` named `old_name` / `new_name`, into `to`; `scratch` holds a large
     /// hunk (none: memory).
-    pub fn new(
+    pub(crate) fn new(
         to: &'w mut dyn Write,
         old: &'s [u8],
         old_name: &str,
@@ -407,7 +407,7 @@ impl<'s, 'w> Stream<'s, 'w> {
     }
 
     /// Writes what is left; returns the first write error.
-    pub fn finish(mut self) -> std::io::Result<()> {
+    pub(crate) fn finish(mut self) -> std::io::Result<()> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }

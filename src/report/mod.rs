@@ -66,7 +66,7 @@ impl Report<'_> {
     /// The exact `holecomp verify` command line to run at the machine: the corrected
     /// program, plus `--original`, `--sidecar` and `--dialect` where `verify` would not
     /// find them by itself.
-    pub fn verify_command(&self) -> String {
+    pub(crate) fn verify_command(&self) -> String {
         use crate::correct::{default_sidecar, original_for};
         use std::path::Path;
         let mut cmd = String::from("holecomp verify ");
@@ -178,7 +178,7 @@ impl Report<'_> {
     }
 
     /// The holes with a flag, in program order.
-    pub fn flagged_holes(&self) -> Vec<&HoleCorrection> {
+    pub(crate) fn flagged_holes(&self) -> Vec<&HoleCorrection> {
         self.corrected
             .holes
             .iter()
@@ -203,14 +203,14 @@ impl Report<'_> {
     }
 
     /// The unified diff, as text for a screen or a page (bytes that are no UTF-8 are
-    /// shown as U+FFFD; the `.diff` file is [`Report::diff_bytes`]).
+    /// shown as U+FFFD; the `.diff` file is the raw bytes).
     pub fn diff(&self, color: diff::Color) -> String {
         String::from_utf8_lossy(&self.diff_bytes(color)).into_owned()
     }
 
     /// The unified diff as bytes: `patch -p1` or `git apply` turns the program into the
     /// corrected one byte for byte.
-    pub fn diff_bytes(&self, color: diff::Color) -> Vec<u8> {
+    pub(crate) fn diff_bytes(&self, color: diff::Color) -> Vec<u8> {
         diff::unified(
             self.source,
             &self.corrected.patches,
@@ -223,7 +223,7 @@ impl Report<'_> {
 }
 
 /// A word for a POSIX shell: as it is when it is plain, else in single quotes.
-pub fn shell_word(s: &str) -> String {
+pub(crate) fn shell_word(s: &str) -> String {
     if !s.is_empty()
         && s.bytes()
             .all(|b| b.is_ascii_alphanumeric() || b"-_./+,:=@%".contains(&b))
@@ -269,14 +269,14 @@ pub fn round6(v: f64) -> f64 {
 
 /// A coordinate as the corrected program writes it (`h.written`): at the resolution of
 /// the hole's units, or with the more digits the program itself used; no negative zero.
-pub fn written(v: f64, h: &HoleCorrection) -> String {
+pub(crate) fn written(v: f64, h: &HoleCorrection) -> String {
     let min = h.hole.units.min_decimals();
     let d = crate::rewrite::resolution::decimals_of(v, min).unwrap_or(min + 3);
     fixed(v, d)
 }
 
 /// A hole's flags as one string.
-pub fn flags(h: &HoleCorrection) -> String {
+pub(crate) fn flags(h: &HoleCorrection) -> String {
     h.flags.join("; ")
 }
 
@@ -307,7 +307,7 @@ pub enum ReportError {
 
 /// The report file extensions (compared in lower case); `.patch` is `.diff`, `.htm` is
 /// `.html`.
-pub const FORMATS: &[&str] = &["diff", "patch", "md", "html", "htm", "json", "csv"];
+pub(crate) const FORMATS: &[&str] = &["diff", "patch", "md", "html", "htm", "json", "csv"];
 
 /// The report formats as a user names them.
 pub const FORMATS_IN_WORDS: &str = ".diff (or .patch), .md, .html, .json or .csv";

@@ -41,7 +41,7 @@ pub fn format_number(value: f64, style: Style, min_decimals: usize) -> String {
 
 /// [`format_number`] appended to `out`; returns the value the text reads back as
 /// ([`value_of`] of it), computed without parsing the text again.
-pub fn push_number(out: &mut String, value: f64, style: Style, min_decimals: usize) -> f64 {
+pub(crate) fn push_number(out: &mut String, value: f64, style: Style, min_decimals: usize) -> f64 {
     let decimals = style.frac_digits.max(min_decimals);
     let sign_at = out.len();
     let start = sign_at;
@@ -85,7 +85,7 @@ pub fn push_number(out: &mut String, value: f64, style: Style, min_decimals: usi
 }
 
 /// The value a formatted number reads back as.
-pub fn value_of(text: &str) -> f64 {
+pub(crate) fn value_of(text: &str) -> f64 {
     text.parse().unwrap_or(f64::NAN)
 }
 
@@ -124,7 +124,7 @@ fn fixed_digits(v: f64, decimals: usize) -> Option<u64> {
 /// `value` rounded to `decimals` places as the standard formatter rounds it, read back:
 /// `format!("{value:.decimals$}").parse()`, without the text where the integer path is
 /// sure (the sign kept, so -0.0001 at 3 places is -0.0 as the text `-0.000` reads).
-pub fn rounded(value: f64, decimals: usize) -> f64 {
+pub(crate) fn rounded(value: f64, decimals: usize) -> f64 {
     match fixed_digits(value.abs(), decimals) {
         Some(n) => {
             let v = n as f64 / POW10[decimals];

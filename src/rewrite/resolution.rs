@@ -9,7 +9,7 @@
 //! functions, so no two of them can disagree by a hair.
 
 /// One unit of a resolution of `decimals` digits after the point (0.001 for 3).
-pub fn unit(decimals: usize) -> f64 {
+pub(crate) fn unit(decimals: usize) -> f64 {
     // `powi` of a negative exponent is 1 / 10^d with 10^d exact, that is the correctly
     // rounded 10^-d, which the literals are: a table, as every check of every hole asks.
     const UNIT: [f64; 10] = [1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
@@ -29,7 +29,7 @@ fn pow10(d: usize) -> f64 {
 }
 
 /// Half a unit: the largest error that rounding to the resolution makes.
-pub fn half_unit(decimals: usize) -> f64 {
+pub(crate) fn half_unit(decimals: usize) -> f64 {
     0.5 * unit(decimals)
 }
 
@@ -43,13 +43,13 @@ fn noise(decimals: usize) -> f64 {
 
 /// `value` as a program writes it with `decimals` digits after the point (the exact
 /// rounding the rewriter's number formatter makes).
-pub fn written(value: f64, decimals: usize) -> f64 {
+pub(crate) fn written(value: f64, decimals: usize) -> f64 {
     super::format::rounded(value, decimals)
 }
 
 /// The fewest digits after the point (at least `min`, at most `min + 3`) that write `v`,
 /// or `None` when `v` is no such decimal (a value converted between mm and inch).
-pub fn decimals_of(v: f64, min: usize) -> Option<usize> {
+pub(crate) fn decimals_of(v: f64, min: usize) -> Option<usize> {
     // Whether `v` is a d-digit decimal needs no exact rounding (no tie matters), so it is
     // computed, not formatted: this runs for every inherited word of every hole.
     (min..=min + 3).find(|&d| {
@@ -59,7 +59,7 @@ pub fn decimals_of(v: f64, min: usize) -> Option<usize> {
 }
 
 /// Two values that read the same (equal up to float noise at `decimals`).
-pub fn same_value(a: f64, b: f64, decimals: usize) -> bool {
+pub(crate) fn same_value(a: f64, b: f64, decimals: usize) -> bool {
     (a - b).abs() <= noise(decimals)
 }
 
@@ -68,7 +68,7 @@ pub fn same_value(a: f64, b: f64, decimals: usize) -> bool {
 /// the value `in_force`. Then no word needs to be written or changed. A value in force
 /// that no text of up to `decimals + 3` digits writes (one converted by a G20/G21
 /// switch) is compared with both rounded to `decimals + 3` digits.
-pub fn same_as_written(target: f64, in_force: f64, decimals: usize) -> bool {
+pub(crate) fn same_as_written(target: f64, in_force: f64, decimals: usize) -> bool {
     let gap = (target - in_force).abs();
     // Writing moves a value by at most half a unit: farther is never the same, and
     // equal values always are (the common cases, without formatting a number).

@@ -560,7 +560,7 @@ fn describe_byte(b: u8) -> String {
 
 /// Lexes the block starting at `pos` up to and including its line end, appending tokens
 /// and diagnostics. Returns the offset of the next block.
-pub fn lex_line(
+pub(crate) fn lex_line(
     src: &[u8],
     pos: usize,
     opts: &LexOptions,

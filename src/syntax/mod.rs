@@ -12,7 +12,8 @@ mod lexer;
 mod number;
 
 pub use diagnostic::{Diagnostic, Severity};
-pub use lexer::{lex_line, LexOptions};
+pub(crate) use lexer::lex_line;
+pub use lexer::LexOptions;
 pub(crate) use lexer::{lex_line_words, Kinds, WordSink};
 pub use number::{number_at, Number};
 
@@ -152,7 +153,7 @@ impl LineIndex {
 
     /// Byte range of 1-based `line`, without its line end; an empty range at the end of
     /// `src` for a line that does not exist (0, or past the last line).
-    pub fn line_range(&self, src: &[u8], line: usize) -> Range<usize> {
+    pub(crate) fn line_range(&self, src: &[u8], line: usize) -> Range<usize> {
         let Some(&start) = line.checked_sub(1).and_then(|i| self.starts.get(i)) else {
             return src.len()..src.len();
         };

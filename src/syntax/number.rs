@@ -24,15 +24,15 @@ pub struct Number {
 /// The bits of [`Number::form`].
 mod form {
     /// Always set, so the word is never zero.
-    pub const PRESENT: u64 = 1;
-    pub const POINT: u64 = 1 << 1;
-    pub const SPACES: u64 = 1 << 2;
-    pub const PLUS: u64 = 1 << 3;
-    pub const MINUS: u64 = 1 << 4;
+    pub(super) const PRESENT: u64 = 1;
+    pub(super) const POINT: u64 = 1 << 1;
+    pub(super) const SPACES: u64 = 1 << 2;
+    pub(super) const PLUS: u64 = 1 << 3;
+    pub(super) const MINUS: u64 = 1 << 4;
     /// Digits before the point, from this bit (8 bits; at most 60 digits are accepted).
-    pub const INT_SHIFT: u32 = 8;
+    pub(super) const INT_SHIFT: u32 = 8;
     /// Digits after the point, from this bit.
-    pub const FRAC_SHIFT: u32 = 16;
+    pub(super) const FRAC_SHIFT: u32 = 16;
 }
 
 impl Number {
@@ -66,11 +66,6 @@ impl Number {
     /// Digits after the decimal point.
     pub fn frac_digits(&self) -> usize {
         ((self.form.get() >> form::FRAC_SHIFT) & 0xff) as usize
-    }
-
-    /// Spaces stood inside the number (LinuxCNC).
-    pub fn has_spaces(&self) -> bool {
-        self.form.get() & form::SPACES != 0
     }
 }
 
