@@ -118,6 +118,22 @@ struct Lexer<'a, 'b, W> {
 }
 
 impl<W: WordSink> Lexer<'_, '_, W> {
+    /// The line end at `self.end` (CR-LF, LF or a lone CR) as a newline token; the offset
+    /// after it (the next line's start), or `self.end` at the end of the source.
+    fn line_end_token(&mut self) -> usize {
+        let (src, end) = (self.src, self.end);
+        if end >= src.len() {
+            return end;
+        }
+        let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
+            2
+        } else {
+            1
+        };
+        self.push(TokenKind::Newline, end, end + nl);
+        end + nl
+    }
+
     #[inline]
     fn push(&mut self, kind: TokenKind, start: usize, end: usize) {
         self.kinds |= 1 << kind as u32;
@@ -602,17 +618,7 @@ pub(crate) fn lex_line_words<W: WordSink>(
         .iter()
         .all(|t| t.kind == TokenKind::Space);
     lx.run(at, at_block_start);
-    let next = if end < src.len() {
-        let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
-            2
-        } else {
-            1
-        };
-        lx.push(TokenKind::Newline, end, end + nl);
-        end + nl
-    } else {
-        end
-    };
+    let next = lx.line_end_token();
     (next, Kinds(lx.kinds))
 }
 
@@ -647,17 +653,7 @@ mod tests {
                 kinds: 0,
             };
             lx.run(pos, true);
-            pos = if end < src.len() {
-                let nl = if src[end] == b'\r' && src.get(end + 1) == Some(&b'\n') {
-                    2
-                } else {
-                    1
-                };
-                lx.push(TokenKind::Newline, end, end + nl);
-                end + nl
-            } else {
-                end
-            };
+            pos = lx.line_end_token();
             kinds.push(lx.kinds);
         }
         (tokens, diags, words, kinds)
