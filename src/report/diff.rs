@@ -563,24 +563,37 @@ mod tests {
 
     #[test]
     fn line_ends_are_kept_and_a_missing_one_is_marked() {
-        assert_eq!(
-            one(b"a\r\nX1.\r\nb\r\n", 4..6, "1.500"),
-            "--- a\n+++ b\n@@ -1,3 +1,3 @@\n a\r\n-X1.\r\n+X1.500\r\n b\r\n"
-        );
-        assert_eq!(
-            one(b"a\nX1.", 3..5, "1.500"),
-            "--- a\n+++ b\n@@ -1,2 +1,2 @@\n a\n-X1.\n\\ No newline at end of file\n+X1.500\n\\ No newline at end of file\n"
-        );
-        // A CR-only program is one line to patch and git.
-        assert_eq!(
-            one(b"a\rX1.\rb\r", 3..5, "1.500"),
-            "--- a\n+++ b\n@@ -1,1 +1,1 @@\n-a\rX1.\rb\r\n\\ No newline at end of file\n+a\rX1.500\rb\r\n\\ No newline at end of file\n"
-        );
-        // A line appended after a last line without a line end changes that line.
-        assert_eq!(
-            one(b"a\nb", 3..3, "\n(s)"),
-            "--- a\n+++ b\n@@ -1,2 +1,3 @@\n a\n-b\n\\ No newline at end of file\n+b\n+(s)\n\\ No newline at end of file\n"
-        );
+        let cases: [(&[u8], std::ops::Range<usize>, &str, &str); 4] = [
+            (
+                b"a\r\nX1.\r\nb\r\n",
+                4..6,
+                "1.500",
+                "--- a\n+++ b\n@@ -1,3 +1,3 @@\n a\r\n-X1.\r\n+X1.500\r\n b\r\n",
+            ),
+            (
+                b"a\nX1.",
+                3..5,
+                "1.500",
+                "--- a\n+++ b\n@@ -1,2 +1,2 @@\n a\n-X1.\n\\ No newline at end of file\n+X1.500\n\\ No newline at end of file\n",
+            ),
+            // A CR-only program is one line to patch and git.
+            (
+                b"a\rX1.\rb\r",
+                3..5,
+                "1.500",
+                "--- a\n+++ b\n@@ -1,1 +1,1 @@\n-a\rX1.\rb\r\n\\ No newline at end of file\n+a\rX1.500\rb\r\n\\ No newline at end of file\n",
+            ),
+            // A line appended after a last line without a line end changes that line.
+            (
+                b"a\nb",
+                3..3,
+                "\n(s)",
+                "--- a\n+++ b\n@@ -1,2 +1,3 @@\n a\n-b\n\\ No newline at end of file\n+b\n+(s)\n\\ No newline at end of file\n",
+            ),
+        ];
+        for (src, range, text, want) in cases {
+            assert_eq!(one(src, range, text), want);
+        }
     }
 
     /// Applies a unified diff as `patch` does (lines end at `\n`; a `\` line removes the

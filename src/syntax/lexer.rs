@@ -118,6 +118,19 @@ struct Lexer<'a, 'b, W> {
 }
 
 impl<W: WordSink> Lexer<'_, '_, W> {
+    /// The error of a word letter `b` (at `i`, its token from `start`) without a value:
+    /// `prefix` says what it is (`"address "`, or nothing). Returns the offset after it.
+    fn no_value(&mut self, start: usize, i: usize, b: u8, prefix: &str, help: &str) -> usize {
+        let i = i + 1;
+        self.error(
+            start,
+            i,
+            format!("{prefix}`{}` has no value", b as char),
+            help,
+        );
+        i
+    }
+
     /// The line end at `self.end` (CR-LF, LF or a lone CR) as a newline token; the offset
     /// after it (the next line's start), or `self.end` at the end of the source.
     fn line_end_token(&mut self) -> usize {
@@ -363,15 +376,7 @@ impl<W: WordSink> Lexer<'_, '_, W> {
                             self.push(TokenKind::Word, start, i);
                             self.hand_over(b, n);
                         }
-                        None => {
-                            i += 1;
-                            self.error(
-                                start,
-                                i,
-                                format!("`{}` has no value", b as char),
-                                "give the word a number",
-                            );
-                        }
+                        None => i = self.no_value(start, i, b, "", "give the word a number"),
                     }
                 }
                 _ if b.is_ascii_alphabetic() => i = self.letters(start),
@@ -459,13 +464,13 @@ impl<W: WordSink> Lexer<'_, '_, W> {
                     }
                 }
                 None => {
-                    i += 1;
-                    self.error(
+                    i = self.no_value(
                         start,
                         i,
-                        format!("address `{}` has no value", b as char),
+                        b,
+                        "address ",
                         "give the address a number, e.g. `X12.5`, or put the text in a comment",
-                    );
+                    )
                 }
             }
         }
