@@ -66,22 +66,16 @@ impl Interp<'_> {
         self.err(r.clone(), format!("`{}` has no meaning on a canned-cycle block in the {} dialect, so holecomp cannot tell what the control does with it", Lossy(&b.src[r]), d.name), &help);
     }
 
-    /// A block in cycle mode `code` that names the cycle or an axis: refuses G53 and the
-    /// G18/G19 planes, else drills.
-    pub(super) fn cycle_block(
-        &mut self,
-        b: &Block<'_>,
-        bw: &BlockWords,
-        code: Code,
-        holes: &mut Vec<DrillPoint>,
-    ) -> Option<CycleExec> {
+    /// Whether a block in cycle mode `code` that names the cycle or an axis is refused
+    /// (G53 beside the cycle, the G18/G19 planes; with its error); else it drills.
+    pub(super) fn cycle_refused(&mut self, b: &Block<'_>, bw: &BlockWords, code: Code) -> bool {
         if bw.machine_coords {
             self.err(
                 b.first.clone(),
                 "G53 cannot stand in a block with a canned cycle".into(),
                 "move in machine coordinates in a block of its own",
             );
-            None
+            true
         } else if self.st.plane != 0 {
             let at = bw.cycle_word.map_or(b.first.clone(), |wi| b.word_range(wi));
             self.err(
@@ -92,9 +86,9 @@ impl Interp<'_> {
                 ),
                 "drill in G17 with the tool along Z",
             );
-            None
+            true
         } else {
-            self.cycle(b, bw, code, holes)
+            false
         }
     }
 
@@ -191,7 +185,7 @@ impl Interp<'_> {
 
     /// Drills the holes of cycle `code` in this block and moves the tool to where the
     /// cycle leaves it.
-    fn cycle(
+    pub(super) fn cycle(
         &mut self,
         b: &Block<'_>,
         bw: &BlockWords,

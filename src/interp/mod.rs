@@ -499,7 +499,11 @@ impl Interp<'_> {
         let mut in_hole = false;
         if let Motion::Cycle(code) = self.st.motion {
             if bw.has_cycle_code() || bw.has_axis() {
-                cycle_exec = self.cycle_block(&b, &bw, code, holes);
+                cycle_exec = if self.cycle_refused(&b, &bw, code) {
+                    None
+                } else {
+                    self.cycle(&b, &bw, code, holes)
+                };
                 if cycle_exec.is_some() {
                     motion_done = Some(self.st.motion);
                 }

@@ -96,30 +96,17 @@ pub fn unified(
     color: Color,
 ) -> Vec<u8> {
     let mut out = Vec::new();
-    // Writing into a Vec cannot fail.
-    let _ = write_unified(&mut out, old, patches, old_name, new_name, context, color);
-    out
-}
-
-/// [`unified`], written to `to` as it is produced (one change and one hunk open at a time).
-pub fn write_unified(
-    to: &mut dyn Write,
-    old: &[u8],
-    patches: &[Patch],
-    old_name: &str,
-    new_name: &str,
-    context: usize,
-    color: Color,
-) -> std::io::Result<()> {
     let mut order: Vec<usize> = (0..patches.len()).collect();
     crate::rewrite::sort_mostly_sorted(&mut order, |&i| {
         crate::rewrite::order_key(&patches[i].range, i)
     });
-    let mut s = Stream::new(to, old, old_name, new_name, context, color, None);
+    let mut s = Stream::new(&mut out, old, old_name, new_name, context, color, None);
     for i in order {
         crate::rewrite::Emit::patch(&mut s, patches[i].range.clone(), &patches[i].text);
     }
-    s.finish()
+    // Writing into a Vec cannot fail.
+    let _ = s.finish();
+    out
 }
 
 /// The patches of one changed run of old lines, gathered until no later patch joins it.
