@@ -66,12 +66,13 @@ impl<'a> Evaluator<'a> {
         }
     }
 
-    fn cycle_name(&mut self, id: CycleId) -> Arc<str> {
-        if let Some((_, name)) = self.names.iter().find(|(i, _)| *i == id) {
+    /// The shared name of cycle `id` among `names` (made and kept the first time).
+    fn cycle_name(names: &mut Vec<(CycleId, Arc<str>)>, d: &Dialect, id: CycleId) -> Arc<str> {
+        if let Some((_, name)) = names.iter().find(|(i, _)| *i == id) {
             return name.clone();
         }
-        let name: Arc<str> = id.name(self.d).into();
-        self.names.push((id, name.clone()));
+        let name: Arc<str> = id.name(d).into();
+        names.push((id, name.clone()));
         name
     }
 
@@ -164,29 +165,27 @@ impl<'a> Evaluator<'a> {
         };
         self.tally.add(h, seen, su, self.max_correction);
         self.expect.push(&Expect::of(h, corrected));
-        if self.holes.is_some() {
-            let cycle = self.cycle_name(h.cycle);
-            self.holes
-                .get_or_insert_with(Vec::new)
-                .push(HoleCorrection {
-                    hole: h.clone(),
-                    cycle,
-                    ds: v3(ds * to_prog),
-                    dg: v3(dg * to_prog),
-                    axis: v3(axis * to_prog),
-                    total: v3(total),
-                    magnitude,
-                    corrected,
-                    flags,
-                    written: corrected,
-                    moved: false,
-                    extrapolated,
-                    clamped,
-                    field: v3(wp_field * to_prog),
-                    sd: v3(sd * to_prog),
-                    sigma,
-                    axis_field: v3(axis_field * to_prog),
-                });
+        if let Some(holes) = &mut self.holes {
+            let cycle = Self::cycle_name(&mut self.names, self.d, h.cycle);
+            holes.push(HoleCorrection {
+                hole: h.clone(),
+                cycle,
+                ds: v3(ds * to_prog),
+                dg: v3(dg * to_prog),
+                axis: v3(axis * to_prog),
+                total: v3(total),
+                magnitude,
+                corrected,
+                flags,
+                written: corrected,
+                moved: false,
+                extrapolated,
+                clamped,
+                field: v3(wp_field * to_prog),
+                sd: v3(sd * to_prog),
+                sigma,
+                axis_field: v3(axis_field * to_prog),
+            });
         }
         target
     }

@@ -201,7 +201,7 @@ impl<'a> Job<'a> {
                 } else {
                     patches.clear();
                 }
-                patches.sort_by_key(|p| (p.range.start, p.range.end > p.range.start));
+                patches.sort_by_key(|p| order_key(&p.range, 0));
                 if let Some(tamper) = self.tamper {
                     tamper(&mut patches);
                 }
@@ -394,11 +394,10 @@ impl Emit for Emitter<'_, '_> {
         }
         // The stamp comes after the patches made before it at its offset (it is made
         // last), before those after it.
-        let key = |r: &Range<usize>| (r.start, r.end > r.start);
         let due = self
             .stamp
             .as_ref()
-            .is_some_and(|s| key(&s.range) < key(&range));
+            .is_some_and(|s| order_key(&s.range, 0) < order_key(&range, 0));
         let r = if due { self.write_stamp() } else { Ok(()) }.and_then(|_| self.write(range, text));
         if let Err(e) = r {
             self.error = Some(e);

@@ -621,23 +621,17 @@ impl Interp<'_> {
         let f0 = feeds && self.st.feed == Some(0.0) && !self.st.f0_warned;
         let units = motion_done.is_some() && !self.units_seen && self.units_source.is_none();
         if f0 || units {
-            self.move_warnings(b, bw, motion_done, cycled);
+            self.move_warnings(b, bw, f0, units);
         }
     }
 
-    /// [`Interp::warn_after_move`] when a warning may be due (out of the way of the
-    /// blocks that earn none).
+    /// The warnings [`Interp::warn_after_move`] found due: `f0`, the first `F0` feed;
+    /// `units`, the first move without a units word (out of the way of the blocks that
+    /// earn none).
     #[cold]
-    fn move_warnings(
-        &mut self,
-        b: &Block<'_>,
-        bw: &BlockWords,
-        motion_done: Option<Motion>,
-        cycled: bool,
-    ) {
+    fn move_warnings(&mut self, b: &Block<'_>, bw: &BlockWords, f0: bool, units: bool) {
         let d = self.d;
-        let feeds = cycled || matches!(motion_done, Some(Motion::Feed | Motion::Arc));
-        if feeds && self.st.feed == Some(0.0) && !self.st.f0_warned {
+        if f0 {
             self.st.f0_warned = true;
             let at = bw.f_word.map_or(b.first.clone(), |wi| b.word_range(wi));
             self.diags.push(
@@ -645,7 +639,7 @@ impl Interp<'_> {
                     .with_help("give the feed rate the hole needs"),
             );
         }
-        if motion_done.is_some() && !self.units_seen && self.units_source.is_none() {
+        if units {
             self.units_source = Some(if d.units_stated {
                 UnitsSource::Stated
             } else {

@@ -97,10 +97,8 @@ impl Kinds {
 
     /// Whether the block has a token other than spaces, comments and its line end.
     pub(crate) fn significant(self) -> bool {
-        let blank = (1 << TokenKind::Space as u32)
-            | (1 << TokenKind::Comment as u32)
-            | (1 << TokenKind::Newline as u32);
-        self.0 & !blank != 0
+        const BLANK: Kinds = Kinds::of(&[TokenKind::Space, TokenKind::Comment, TokenKind::Newline]);
+        self.0 & !BLANK.0 != 0
     }
 }
 
@@ -504,14 +502,9 @@ impl<W: WordSink> Lexer<'_, '_, W> {
                     i = run_end(src, i, n, is_space);
                     self.push(TokenKind::Space, start, i);
                 }
-                b'\n' => {
-                    self.push(TokenKind::Newline, start, i + 1);
-                    return Ok(i + 1);
-                }
-                b'\r' => {
-                    let nl = if src.get(i + 1) == Some(&b'\n') { 2 } else { 1 };
-                    self.push(TokenKind::Newline, start, i + nl);
-                    return Ok(i + nl);
+                b'\n' | b'\r' => {
+                    self.end = i;
+                    return Ok(self.line_end_token());
                 }
                 b'(' if self.opts.paren_comments => {
                     match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
@@ -612,16 +605,13 @@ pub(crate) fn lex_line_words<W: WordSink>(
         words,
         kinds: 0,
     };
-    let first = lx.tokens.len();
     let at = match lx.fast(pos) {
         Ok(next) => return (next, Kinds(lx.kinds)),
         Err(at) => at,
     };
-    let end = line_end(src, at);
-    lx.end = end;
-    let at_block_start = lx.tokens[first..]
-        .iter()
-        .all(|t| t.kind == TokenKind::Space);
+    lx.end = line_end(src, at);
+    // The block's tokens so far are spaces, or there are none.
+    let at_block_start = lx.kinds & !(1 << TokenKind::Space as u32) == 0;
     lx.run(at, at_block_start);
     let next = lx.line_end_token();
     (next, Kinds(lx.kinds))
