@@ -48,17 +48,23 @@ impl Expect {
                 tag |= 1 << k;
             }
         }
-        to.push(tag);
-        varint(to, self.index as i64 - prev.index as i64);
-        varint(to, i64::from(self.line) - i64::from(prev.line));
+        // Coded into a record on the stack, appended at once.
+        let mut b = [0u8; Expect::MAX];
+        b[0] = tag;
+        let mut n = 1;
+        n += varint(&mut b[n..], self.index as i64 - prev.index as i64);
+        n += varint(&mut b[n..], i64::from(self.line) - i64::from(prev.line));
         for k in 0..4 {
             if tag & (1 << k) == 0 {
-                to.extend_from_slice(&self.orig[k].to_le_bytes());
+                b[n..n + 8].copy_from_slice(&self.orig[k].to_le_bytes());
+                n += 8;
             }
         }
         for v in &self.corrected {
-            to.extend_from_slice(&v.to_le_bytes());
+            b[n..n + 8].copy_from_slice(&v.to_le_bytes());
+            n += 8;
         }
+        to.extend_from_slice(&b[..n]);
     }
 
     /// The longest record: tag, two varints, eight coordinates.
@@ -112,14 +118,17 @@ impl Expect {
     };
 }
 
-/// A zig-zag varint.
-fn varint(to: &mut Vec<u8>, v: i64) {
+/// A zig-zag varint at the start of `to` (10 bytes at most); returns its length.
+fn varint(to: &mut [u8], v: i64) -> usize {
     let mut z = ((v << 1) ^ (v >> 63)) as u64;
+    let mut n = 0;
     while z >= 0x80 {
-        to.push((z as u8) | 0x80);
+        to[n] = (z as u8) | 0x80;
         z >>= 7;
+        n += 1;
     }
-    to.push(z as u8);
+    to[n] = z as u8;
+    n + 1
 }
 
 fn read_varint(b: &[u8], at: &mut usize) -> Option<i64> {

@@ -415,9 +415,13 @@ impl VectorField {
     /// Mean and standard deviation of each component at `p`: the field's where it is
     /// on; where it is off, mean zero and [`off_sd`](Self::off_sd).
     pub(crate) fn predict(&self, p: &super::Vec3) -> (super::Vec3, super::Vec3) {
-        let q: Vec<f64> = self.inputs.iter().map(|&k| p[k]).collect();
         let mut mean = super::Vec3::zeros();
         let mut sd = self.off_sd;
+        if !self.any() {
+            // Every component off (the usual few reference holes): nothing to evaluate.
+            return (mean, sd);
+        }
+        let q: Vec<f64> = self.inputs.iter().map(|&k| p[k]).collect();
         for (k, c) in self.components.iter().enumerate() {
             if let Some(f) = &c.field {
                 let (m, s) = f.predict(&q);

@@ -220,6 +220,10 @@ impl PointCorrection {
     }
 }
 
+/// The bilinear blend at a point: (corner index, weight) for the four corners of its
+/// patch.
+type Blend = [(usize, f64); 4];
+
 /// The fitted workpiece model.
 #[derive(Clone, Debug)]
 pub struct WorkpieceFit {
@@ -428,20 +432,20 @@ impl WorkpieceFit {
     /// combined with the coefficient's in `sd`.
     pub fn correction(&self, p: Vec3) -> Result<PointCorrection, FitError> {
         let solver = self.gravity.as_ref().map(|g| g.opts.solver);
-        let mut c = self.base_correction(p, solver, false)?;
+        let (mut c, blend) = self.base_parts(p, solver, false)?;
         if let Some(f) = &self.field {
             let (m, mut sd) = f.predict(&p);
             c.field = m;
             // Where the field is on, its posterior treats the corners as exact (the
             // bilinear surface interpolates them); their measurement noise, the field's
-            // nugget τ, reaches the hole through the bilinear weights: τ·‖w‖.
-            if let Some(outside) = self.bilinear {
-                if let Ok(sp) = self.surface.eval(p, outside) {
-                    let w = sp.weights.iter().map(|&(_, w)| w * w).sum::<f64>().sqrt();
-                    for (k, comp) in f.components.iter().enumerate() {
-                        if let (Some(_), Some(tau)) = (&comp.field, comp.report.noise_sd) {
-                            sd[k] = sd[k].hypot(tau * w);
-                        }
+            // nugget τ, reaches the hole through the bilinear weights: τ·‖w‖ (the
+            // weights the models' surface evaluation found, at the same point with the
+            // same policy).
+            if let Some(weights) = blend {
+                let w = || weights.iter().map(|&(_, w)| w * w).sum::<f64>().sqrt();
+                for (k, comp) in f.components.iter().enumerate() {
+                    if let (Some(_), Some(tau)) = (&comp.field, comp.report.noise_sd) {
+                        sd[k] = sd[k].hypot(tau * w());
                     }
                 }
             }
@@ -468,6 +472,17 @@ impl WorkpieceFit {
         solver: Option<SolverKind>,
         extrapolate: bool,
     ) -> Result<PointCorrection, FitError> {
+        self.base_parts(p, solver, extrapolate).map(|(c, _)| c)
+    }
+
+    /// [`WorkpieceFit::base_correction`] and the bilinear blend it used (`None` when
+    /// `[bilinear]` is off).
+    fn base_parts(
+        &self,
+        p: Vec3,
+        solver: Option<SolverKind>,
+        extrapolate: bool,
+    ) -> Result<(PointCorrection, Option<Blend>), FitError> {
         let mut flags = Vec::new();
         let mut ds = Vec3::zeros();
         let mut sd = Vec3::zeros();
@@ -523,13 +538,14 @@ impl WorkpieceFit {
                 sd = (a_sd * g.sag.kept * (fh - corner)).abs() * g.sag.unit.abs();
             }
         }
-        Ok(PointCorrection {
+        let c = PointCorrection {
             ds,
             dg,
             flags,
             field: Vec3::zeros(),
             sd,
-        })
+        };
+        Ok((c, blend))
     }
 
     /// The report as text for people, every number with its unit.

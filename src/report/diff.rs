@@ -29,6 +29,12 @@ fn split_lines(text: &[u8]) -> Vec<&[u8]> {
 /// line without a line end gets one and the `\ No newline at end of file` marker, as
 /// `diff` writes it. Colours end before the line end.
 fn line(buf: &mut Vec<u8>, color: Color, prefix: u8, line: &[u8], code: &str) {
+    if line.last() == Some(&b'\n') && (color == Color::Never || code.is_empty()) {
+        // Uncoloured and ended: the prefix and the line's bytes as they are.
+        buf.push(prefix);
+        buf.extend_from_slice(line);
+        return;
+    }
     let body_end = if line.ends_with(b"\r\n") {
         line.len() - 2
     } else if line.ends_with(b"\n") {
@@ -79,8 +85,14 @@ fn header(buf: &mut Vec<u8>, color: Color, t: std::fmt::Arguments<'_>, code: &st
 
 /// The number of lines of `text` (as [`lines`] writes them).
 fn count_lines(text: &[u8]) -> usize {
-    memchr::memchr_iter(b'\n', text).count()
-        + usize::from(!text.is_empty() && !text.ends_with(b"\n"))
+    // A changed run is usually a line or two: counted in a plain loop below a size where
+    // the vectorised count pays for its setup.
+    let ends = if text.len() < 256 {
+        text.iter().filter(|&&b| b == b'\n').count()
+    } else {
+        memchr::memchr_iter(b'\n', text).count()
+    };
+    ends + usize::from(!text.is_empty() && !text.ends_with(b"\n"))
 }
 
 /// Renders `old` against the result of `patches` as a unified diff with `context` lines,

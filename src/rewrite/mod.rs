@@ -146,6 +146,7 @@ pub fn rewrite_into(
             half_unit(dialect, crate::units::Units::Mm),
             half_unit(dialect, crate::units::Units::Inch),
         ),
+        decimals: resolution::DecimalsMemo::new(),
     };
     let out = interp::run(src, dialect, &mut rw);
     let mut diagnostics = out.diagnostics;
@@ -337,6 +338,8 @@ struct Rewriter<'d, 'e, F> {
     newline: String,
     /// [`Rewriter::tol`] in mm and in inch, computed once.
     tol_mm_inch: (f64, f64),
+    /// [`resolution::decimals_of`] of the values in force [`Rewriter::same`] asks about.
+    decimals: resolution::DecimalsMemo,
 }
 
 const LETTERS: [u8; 4] = [b'X', b'Y', b'Z', b'R'];
@@ -359,7 +362,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Whether `target`, written at the controller's resolution, is the value `in_force`
     /// (the one rule of [`resolution::same_as_written`]).
     fn same(&self, target: f64, in_force: f64) -> bool {
-        resolution::same_as_written(target, in_force, self.dec())
+        resolution::same_as_written_by(target, in_force, self.dec(), |v, min| {
+            self.decimals.of(v, min)
+        })
     }
 
     /// Writes `value` into `slot`, or, when the block lacks the word, inserts it into

@@ -54,8 +54,59 @@ pub(crate) fn decimals_of(v: f64, min: usize) -> Option<usize> {
     // computed, not formatted: this runs for every inherited word of every hole.
     (min..=min + 3).find(|&d| {
         let s = pow10(d);
-        same_value((v * s).round() / s, v, min)
+        same_value(round(v * s) / s, v, min)
     })
+}
+
+/// `x.round()` (half away from zero), by integer truncation where that is exact (`x - x
+/// as i64` is exact below 2^52) instead of a call into the maths library. Only the sign
+/// of a zero result may differ (`+0.0` for `-0.3`), which no caller can tell apart: both
+/// are compared by their difference.
+fn round(x: f64) -> f64 {
+    const EXACT: f64 = 4_503_599_627_370_496.0; // 2^52
+    if x.abs() < EXACT {
+        let i = x as i64;
+        let frac = x - i as f64;
+        (i + i64::from(frac >= 0.5) - i64::from(frac <= -0.5)) as f64
+    } else {
+        x.round()
+    }
+}
+
+/// [`decimals_of`] remembered for the last few values asked (the modal R and Z and the
+/// inherited X/Y of a cycle series are asked about at every hole): the same function of
+/// the same bits, so the same answer.
+pub(crate) struct DecimalsMemo {
+    /// (value's bits, min, answer); `min` is `usize::MAX` in an empty slot.
+    slots: [std::cell::Cell<(u64, usize, Option<usize>)>; 4],
+    next: std::cell::Cell<usize>,
+}
+
+impl DecimalsMemo {
+    /// An empty memo.
+    pub(crate) fn new() -> DecimalsMemo {
+        let empty = || std::cell::Cell::new((0, usize::MAX, None));
+        DecimalsMemo {
+            slots: [empty(), empty(), empty(), empty()],
+            next: std::cell::Cell::new(0),
+        }
+    }
+
+    /// `decimals_of(v, min)`.
+    pub(crate) fn of(&self, v: f64, min: usize) -> Option<usize> {
+        let bits = v.to_bits();
+        for s in &self.slots {
+            let (b, m, d) = s.get();
+            if b == bits && m == min {
+                return d;
+            }
+        }
+        let d = decimals_of(v, min);
+        let k = self.next.get();
+        self.slots[k].set((bits, min, d));
+        self.next.set((k + 1) % self.slots.len());
+        d
+    }
 }
 
 /// Two values that read the same (equal up to float noise at `decimals`).
@@ -69,6 +120,17 @@ pub(crate) fn same_value(a: f64, b: f64, decimals: usize) -> bool {
 /// that no text of up to `decimals + 3` digits writes (one converted by a G20/G21
 /// switch) is compared with both rounded to `decimals + 3` digits.
 pub(crate) fn same_as_written(target: f64, in_force: f64, decimals: usize) -> bool {
+    same_as_written_by(target, in_force, decimals, decimals_of)
+}
+
+/// [`same_as_written`] with `decimals_of` computed by `digits` (the rewriter remembers
+/// it for the few values in force it asks about again and again: [`DecimalsMemo`]).
+pub(crate) fn same_as_written_by(
+    target: f64,
+    in_force: f64,
+    decimals: usize,
+    digits: impl FnOnce(f64, usize) -> Option<usize>,
+) -> bool {
     let gap = (target - in_force).abs();
     // Writing moves a value by at most half a unit: farther is never the same, and
     // equal values always are (the common cases, without formatting a number).
@@ -78,7 +140,12 @@ pub(crate) fn same_as_written(target: f64, in_force: f64, decimals: usize) -> bo
     if gap == 0.0 {
         return true;
     }
-    match decimals_of(in_force, decimals) {
+    match digits(in_force, decimals) {
+        // `in_force` is k / 10^d up to the noise: a target nearer to it than half a unit
+        // of d digits, with a margin far above every rounding error of the scaled
+        // values, is written as k there, that is as `in_force` (small values only, for
+        // which the formatter rounds in integers and 10^d·in_force is exact).
+        Some(d) if d < 10 && gap <= 0.499 * unit(d) && in_force.abs() * pow10(d) < 1e8 => true,
         Some(d) => same_value(written(target, d), in_force, decimals),
         None => {
             let d = decimals + 3;
@@ -133,6 +200,146 @@ mod tests {
         assert!(same_as_written(x + 1e-9, x, 4));
         assert!(!same_as_written(x + 0.00006, x, 4));
         assert!(!same_as_written(f64::NAN, 0.3, 3));
+    }
+
+    /// The rule as it was written before its fast paths: [`decimals_of`] with the
+    /// library's rounding, [`same_as_written`] formatting the target every time.
+    fn same_as_written_reference(target: f64, in_force: f64, decimals: usize) -> bool {
+        let gap = (target - in_force).abs();
+        if gap.is_nan() || gap > half_unit(decimals) + noise(decimals) {
+            return false;
+        }
+        let decimals_of = |v: f64, min: usize| {
+            (min..=min + 3).find(|&d| {
+                let s = pow10(d);
+                same_value((v * s).round() / s, v, min)
+            })
+        };
+        match decimals_of(in_force, decimals) {
+            Some(d) => same_value(written(target, d), in_force, decimals),
+            None => {
+                let d = decimals + 3;
+                same_value(written(target, d), written(in_force, d), decimals)
+            }
+        }
+    }
+
+    #[test]
+    fn the_fast_paths_decide_as_the_reference_does() {
+        // Values in force as programs write them (short decimals of every size and
+        // sign, converted ones, large ones) against targets spread around them,
+        // thickest near half a unit, where the fast path hands over to formatting.
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut near_half = 0;
+        for i in 0..400_000u32 {
+            let r = next();
+            let decimals = [3usize, 4, 2, 0, 5][(r % 5) as usize];
+            let mag = [1.0, 10.0, 1e3, 1e5, 1e7, 1e-3][((r >> 3) % 6) as usize];
+            let k = ((next() >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * mag;
+            let finer = ((r >> 8) % 5) as usize;
+            let in_force = match (r >> 12) % 4 {
+                0 => k / 25.4,
+                _ => written(k, decimals + finer.min(3)),
+            };
+            let u = unit(decimals);
+            let f = (next() >> 11) as f64 / (1u64 << 53) as f64;
+            let off = match (r >> 16) % 4 {
+                0 => (f - 0.5) * 2.2 * u,
+                1 => (0.5 + (f - 0.5) * 1e-5) * u,
+                2 => (0.499 + (f - 0.5) * 1e-6) * unit(decimals + finer.min(3)),
+                _ => (f - 0.5) * 1e-12 * u.max(in_force.abs()),
+            };
+            let target = in_force + if i % 2 == 0 { off } else { -off };
+            near_half += usize::from((off.abs() / u - 0.5).abs() < 1e-4);
+            assert_eq!(
+                same_as_written(target, in_force, decimals),
+                same_as_written_reference(target, in_force, decimals),
+                "{target:e} {in_force:e} {decimals}"
+            );
+            for v in [in_force, target, k] {
+                assert_eq!(
+                    decimals_of(v, decimals),
+                    (decimals..=decimals + 3).find(|&d| {
+                        let s = pow10(d);
+                        same_value((v * s).round() / s, v, decimals)
+                    }),
+                    "{v:e} {decimals}"
+                );
+            }
+        }
+        assert!(near_half > 10_000, "{near_half}");
+    }
+
+    #[test]
+    fn the_memo_answers_as_decimals_of() {
+        let memo = DecimalsMemo::new();
+        let values = [
+            2.418,
+            -4.5,
+            0.1 / 25.4,
+            10.0004,
+            2.418,
+            0.0,
+            -0.0,
+            7.25,
+            1e300,
+        ];
+        for round in 0..3 {
+            for (i, &v) in values.iter().enumerate() {
+                for min in [3, 4, 0] {
+                    let v = if round == 2 { v + i as f64 } else { v };
+                    assert_eq!(memo.of(v, min), decimals_of(v, min), "{v} {min}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn round_is_the_library_round() {
+        for x in [
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1e15 + 0.5,
+            4503599627370495.5,
+            4503599627370496.0,
+            9.1e18,
+            -9.3e18,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            2.4999999999999996,
+            1234.5000000000002,
+        ] {
+            assert_eq!(round(x), x.round(), "{x:e}");
+        }
+        assert!(round(f64::NAN).is_nan());
+        let mut s: u64 = 1;
+        for _ in 0..200_000 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let x = f64::from_bits(s >> 2) * if s & 1 == 0 { 1.0 } else { -1.0 };
+            let y = ((s >> 11) as f64 - 4e15) / 7.0;
+            for v in [x, y, y * 1e-6, y.trunc() + 0.5] {
+                if v.is_finite() {
+                    let (a, b) = (round(v), v.round());
+                    assert!(a == b, "{v:e}: {a:e} vs {b:e}");
+                }
+            }
+        }
     }
 
     #[test]
