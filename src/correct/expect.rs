@@ -48,7 +48,8 @@ impl Expect {
                 tag |= 1 << k;
             }
         }
-        // Coded into a record on the stack, appended at once.
+        // Coded into a record on the stack and appended whole (a copy of a fixed size,
+        // no call), the unused end cut off again.
         let mut b = [0u8; Expect::MAX];
         b[0] = tag;
         let mut n = 1;
@@ -64,47 +65,41 @@ impl Expect {
             b[n..n + 8].copy_from_slice(&v.to_le_bytes());
             n += 8;
         }
-        to.extend_from_slice(&b[..n]);
+        to.extend_from_slice(&b);
+        to.truncate(to.len() - (Expect::MAX - n));
     }
 
     /// The longest record: tag, two varints, eight coordinates.
     const MAX: usize = 1 + 10 + 10 + 8 * 8;
 
-    /// Decodes one record written by [`Expect::write`] after `prev` from the start of
-    /// `b`; returns it and its length. `None`: `b` is cut short.
-    fn read(prev: &Expect, b: &[u8]) -> Option<(Expect, usize)> {
+    /// Decodes one record written by [`Expect::write`] after `self` from the start of
+    /// `b` into `self` (in place: the record is read where it is used); returns its
+    /// length. `None`: `b` is cut short (and `self` is partly decoded).
+    fn read_after(&mut self, b: &[u8]) -> Option<usize> {
         let tag = *b.first()?;
         let mut at = 1;
-        let index = (prev.index as i64 + read_varint(b, &mut at)?) as usize;
-        let line = (i64::from(prev.line) + read_varint(b, &mut at)?) as u32;
+        self.index = (self.index as i64 + read_varint(b, &mut at)?) as usize;
+        self.line = (i64::from(self.line) + read_varint(b, &mut at)?) as u32;
         let mut f = || -> Option<f64> {
             let w: [u8; 8] = b.get(at..at + 8)?.try_into().ok()?;
             at += 8;
             Some(f64::from_le_bytes(w))
         };
-        let mut orig = prev.orig;
-        for (k, o) in orig.iter_mut().enumerate() {
+        for k in 0..4 {
             if tag & (1 << k) == 0 {
-                *o = f()?;
+                self.orig[k] = f()?;
             }
         }
-        let mut corrected = [0.0; 4];
-        for c in &mut corrected {
-            *c = f()?;
+        for k in 0..4 {
+            self.corrected[k] = f()?;
         }
-        let e = Expect {
-            index,
-            line,
-            units: if tag & (1 << 5) != 0 {
-                Units::Inch
-            } else {
-                Units::Mm
-            },
-            keeps_approach: tag & (1 << 4) != 0,
-            orig,
-            corrected,
+        self.units = if tag & (1 << 5) != 0 {
+            Units::Inch
+        } else {
+            Units::Mm
         };
-        Some((e, at))
+        self.keeps_approach = tag & (1 << 4) != 0;
+        Some(at)
     }
 
     /// What the first hole is coded against.
@@ -212,7 +207,7 @@ pub(crate) struct Reader<'a> {
 
 impl Reader<'_> {
     /// The next hole's expectation; `None` after the last.
-    pub(crate) fn next(&mut self) -> std::io::Result<Option<Expect>> {
+    pub(crate) fn next(&mut self) -> std::io::Result<Option<&Expect>> {
         if self.left == 0 {
             return Ok(None);
         }
@@ -230,11 +225,12 @@ impl Reader<'_> {
                 }
             }
         }
-        let (e, n) = Expect::read(&self.last, &self.buf[self.at..self.end])
+        let n = self
+            .last
+            .read_after(&self.buf[self.at..self.end])
             .ok_or_else(|| std::io::Error::other("the scratch file was cut short"))?;
         self.at += n;
-        self.last = e;
-        Ok(Some(e))
+        Ok(Some(&self.last))
     }
 }
 
@@ -264,7 +260,7 @@ mod tests {
         assert_eq!(list.len(), n);
         let mut r = list.reader().unwrap();
         for i in 0..n {
-            let e = r.next().unwrap().unwrap();
+            let e = *r.next().unwrap().unwrap();
             assert_eq!(e, make(i));
             assert_eq!(e.corrected[1].to_bits(), (-0.0f64).to_bits());
         }

@@ -168,6 +168,7 @@ impl<'a> Job<'a> {
             src,
             at: 0,
             out: output.writer(),
+            buf: Vec::with_capacity(Emitter::BUF),
             diffs: streams,
             keep: self.records.then(Vec::new),
             stamp: None,
@@ -329,6 +330,9 @@ struct Emitter<'s, 'w> {
     /// The original bytes before this are written.
     at: usize,
     out: &'w mut dyn Write,
+    /// The bytes for `out` gathered into large writes (a patch and the bytes before it
+    /// are a few bytes each).
+    buf: Vec<u8>,
     diffs: Vec<diff::Stream<'s, 'w>>,
     keep: Option<Vec<Patch>>,
     /// The stamp, until it is written.
@@ -338,15 +342,20 @@ struct Emitter<'s, 'w> {
 }
 
 impl Emitter<'_, '_> {
+    /// How much [`Emitter::buf`] gathers before it is written.
+    const BUF: usize = 1 << 16;
+
     fn write(&mut self, range: Range<usize>, text: &str) -> Result<(), Refusal> {
         let src = self.src;
         if range.start < self.at || range.end > src.len() || range.start > range.end {
             return Err(OverlapError(self.last.clone(), range).into());
         }
-        self.out
-            .write_all(&src[self.at..range.start])
-            .and_then(|_| self.out.write_all(text.as_bytes()))
-            .map_err(Refusal::from_io)?;
+        self.buf.extend_from_slice(&src[self.at..range.start]);
+        self.buf.extend_from_slice(text.as_bytes());
+        if self.buf.len() >= Self::BUF {
+            self.out.write_all(&self.buf).map_err(Refusal::from_io)?;
+            self.buf.clear();
+        }
         for d in &mut self.diffs {
             d.patch(range.clone(), text);
         }
@@ -378,7 +387,10 @@ impl Emitter<'_, '_> {
             self.write_stamp()?;
         }
         let rest = &self.src[self.at..];
-        self.out.write_all(rest).map_err(Refusal::from_io)?;
+        self.out
+            .write_all(&self.buf)
+            .and_then(|_| self.out.write_all(rest))
+            .map_err(Refusal::from_io)?;
         self.out.flush().map_err(Refusal::from_io)?;
         for d in self.diffs {
             d.finish().map_err(Refusal::from_io)?;

@@ -60,7 +60,7 @@ pub(super) fn read_back(
                 return;
             }
         };
-        match compare(&e, a, d) {
+        match compare(e, a, d) {
             Ok((written, m)) => {
                 moved += usize::from(m);
                 if let Some(h) = holes.as_deref_mut().and_then(|h| h.get_mut(k)) {

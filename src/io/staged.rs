@@ -168,6 +168,12 @@ pub struct Staged {
 pub struct Stage {
     path: PathBuf,
     to: StageTo,
+    /// The sync to the disk that [`Write::flush`] started in the background (while the
+    /// job reads its output back or renders its reports); [`Staged::finish`] waits for
+    /// it.
+    syncing: Option<std::thread::JoinHandle<std::io::Result<()>>>,
+    /// Written since that sync started (or none started): [`Staged::finish`] syncs then.
+    dirty: bool,
 }
 
 enum StageTo {
@@ -209,6 +215,7 @@ impl Stage {
 
 impl Write for Stage {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.dirty = true;
         let r = match &mut self.to {
             StageTo::File(w) => w.write(buf),
             StageTo::Memory(v) => v.write(buf),
@@ -217,6 +224,7 @@ impl Write for Stage {
     }
 
     fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        self.dirty = true;
         let r = match &mut self.to {
             StageTo::File(w) => w.write_all(buf),
             StageTo::Memory(v) => v.write_all(buf),
@@ -224,9 +232,24 @@ impl Write for Stage {
         r.map_err(|e| self.failed(e))
     }
 
+    /// Hands everything written to the system and, the first time, starts syncing the
+    /// file to the disk in the background, so that [`Staged::finish`] (which waits for
+    /// it, and syncs again what was written after) need not wait for all of it.
     fn flush(&mut self) -> std::io::Result<()> {
         let r = match &mut self.to {
-            StageTo::File(w) => w.flush(),
+            StageTo::File(w) => w.flush().map(|_| {
+                if self.syncing.is_none() {
+                    // Without a second handle or a thread, finish syncs it all.
+                    let file = w.get_ref().as_file().try_clone().ok();
+                    self.syncing = file.and_then(|f| {
+                        std::thread::Builder::new()
+                            .name("holecomp-sync".into())
+                            .spawn(move || f.sync_all())
+                            .ok()
+                    });
+                    self.dirty = self.syncing.is_none();
+                }
+            }),
             StageTo::Memory(_) => Ok(()),
         };
         r.map_err(|e| self.failed(e))
@@ -338,20 +361,38 @@ impl Staged {
         Ok(Stage {
             path: path.to_path_buf(),
             to,
+            syncing: None,
+            dirty: true,
         })
     }
 
     /// Adds a complete [`Stage`] to the set (its file reaches the disk now).
     pub fn finish(&mut self, stage: Stage) -> Result<(), StagedError> {
         self.open.retain(|p| p.as_path() != stage.path);
-        let Stage { path, to } = stage;
+        let Stage {
+            path,
+            to,
+            syncing,
+            dirty,
+        } = stage;
         match to {
             StageTo::Memory(bytes) => self.special.push((path, bytes)),
             StageTo::File(out) => {
+                // The sync a flush started first (its error is the file's), then one for
+                // whatever was written after it started.
+                let started = syncing.map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(std::io::Error::other("the sync to the disk stopped"))
+                    })
+                });
                 let tmp = out
                     .into_inner()
                     .map_err(|e| e.into_error())
-                    .and_then(|tmp| tmp.as_file().sync_all().map(|_| tmp))
+                    .and_then(|tmp| match started {
+                        Some(Err(e)) => Err(e),
+                        Some(Ok(())) if !dirty => Ok(tmp),
+                        _ => tmp.as_file().sync_all().map(|_| tmp),
+                    })
                     .map_err(|source| StagedError::Write {
                         path: path.clone(),
                         source,
@@ -400,9 +441,12 @@ impl Staged {
             }
             done.push(path);
         }
-        // The renames reach the disk with their folders.
-        for p in &done {
-            if let Ok(d) = std::fs::File::open(dir_of(p)) {
+        // The renames reach the disk with their folders (each folder once).
+        let mut dirs: Vec<PathBuf> = done.iter().map(|p| dir_of(p)).collect();
+        dirs.sort();
+        dirs.dedup();
+        for dir in dirs {
+            if let Ok(d) = std::fs::File::open(dir) {
                 let _ = d.sync_all();
             }
         }
@@ -457,6 +501,40 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         assert_eq!(left, ["old.nc"], "no temporary file may remain");
+    }
+
+    /// A flush starts the sync in the background; bytes written after it still reach
+    /// the committed file, and a stage that is never flushed is synced by `finish`.
+    #[test]
+    fn a_stage_flushed_early_or_never_commits_everything_written() {
+        use std::io::Write;
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b, c) = (
+            dir.path().join("a.nc"),
+            dir.path().join("b.diff"),
+            dir.path().join("c.nc"),
+        );
+        let mut s = Staged::new();
+        let mut sa = s.open(&a).unwrap();
+        sa.write_all(b"first half, ").unwrap();
+        sa.flush().unwrap();
+        assert!(sa.syncing.is_some() && !sa.dirty);
+        sa.write_all(b"second half\n").unwrap();
+        sa.flush().unwrap();
+        assert!(sa.dirty, "written after the sync started");
+        assert_eq!(sa.read_back().unwrap(), b"first half, second half\n");
+        let mut sb = s.open(&b).unwrap();
+        sb.write_all(b"all before the flush\n").unwrap();
+        sb.flush().unwrap();
+        let mut sc = s.open(&c).unwrap();
+        sc.write_all(b"never flushed\n").unwrap();
+        s.finish(sa).unwrap();
+        s.finish(sb).unwrap();
+        s.finish(sc).unwrap();
+        s.commit().unwrap_or_else(|f| panic!("{f}"));
+        assert_eq!(fs::read(&a).unwrap(), b"first half, second half\n");
+        assert_eq!(fs::read(&b).unwrap(), b"all before the flush\n");
+        assert_eq!(fs::read(&c).unwrap(), b"never flushed\n");
     }
 
     #[test]

@@ -60,6 +60,10 @@ fn line(buf: &mut Vec<u8>, color: Color, prefix: u8, line: &[u8], code: &str) {
 
 /// Every line of `text` (split after each `\n`; a last piece without one is a line).
 fn lines(buf: &mut Vec<u8>, color: Color, prefix: u8, text: &[u8], code: &str) {
+    if one_line(text) {
+        line(buf, color, prefix, text, code);
+        return;
+    }
     for l in text.split_inclusive(|&b| b == b'\n') {
         line(buf, color, prefix, l, code);
     }
@@ -85,14 +89,17 @@ fn header(buf: &mut Vec<u8>, color: Color, t: std::fmt::Arguments<'_>, code: &st
 
 /// The number of lines of `text` (as [`lines`] writes them).
 fn count_lines(text: &[u8]) -> usize {
-    // A changed run is usually a line or two: counted in a plain loop below a size where
-    // the vectorised count pays for its setup.
-    let ends = if text.len() < 256 {
-        text.iter().filter(|&&b| b == b'\n').count()
-    } else {
-        memchr::memchr_iter(b'\n', text).count()
-    };
-    ends + usize::from(!text.is_empty() && !text.ends_with(b"\n"))
+    if one_line(text) {
+        return 1;
+    }
+    memchr::memchr_iter(b'\n', text).count()
+        + usize::from(!text.is_empty() && !text.ends_with(b"\n"))
+}
+
+/// Whether `text` is one line with its line end (the usual changed run): its first `\n`
+/// is its last byte.
+fn one_line(text: &[u8]) -> bool {
+    memchr::memchr(b'\n', text).is_some_and(|i| i + 1 == text.len())
 }
 
 /// Renders `old` against the result of `patches` as a unified diff with `context` lines,

@@ -440,14 +440,15 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         w
     }
 
-    /// An empty writer for the same block as `w`.
-    fn another(&mut self, w: &Writer) -> Writer {
-        self.writer(w.spaced, w.lower, w.sibling)
+    /// An empty writer for the same block as `w`, for words a block rarely needs (a
+    /// cycle's R and Z): its buffer is allocated only if it writes.
+    fn another(&self, w: &Writer) -> Writer {
+        Writer::new(w.spaced, w.lower, w.sibling)
     }
 
     /// Keeps a used writer's buffer for the next.
     fn recycle(&mut self, mut w: Writer) {
-        if self.spare.len() < 8 {
+        if self.spare.len() < 8 && w.text.capacity() > 0 {
             w.text.clear();
             self.spare.push(w.text);
         }
