@@ -177,6 +177,9 @@ pub(crate) struct Stream<'s, 'w> {
     /// New line number minus old line number after the changes so far.
     shift: isize,
     error: Option<std::io::Error>,
+    /// Whether [`Stream::one_line_change`] may write the usual group (off in a test that
+    /// holds it to the general way).
+    fast: bool,
 }
 
 impl<'s, 'w> Stream<'s, 'w> {
@@ -207,6 +210,7 @@ impl<'s, 'w> Stream<'s, 'w> {
             body: Spill::new(scratch),
             shift: 0,
             error: None,
+            fast: true,
         }
     }
 
@@ -278,6 +282,10 @@ impl<'s, 'w> Stream<'s, 'w> {
         let Some(mut g) = self.group.take() else {
             return Ok(());
         };
+        if self.one_line_change(&g)? {
+            self.spare = g.patches;
+            return Ok(());
+        }
         let old = self.old;
         self.new.clear();
         let mut at = g.bytes.start;
@@ -302,6 +310,60 @@ impl<'s, 'w> Stream<'s, 'w> {
             self.change(g.lo, g.hi, g.bytes)?;
         }
         Ok(())
+    }
+
+    /// The usual group (a number replaced inside one line, in the hunk being gathered,
+    /// uncoloured): written straight into the hunk, as [`Stream::close_group`] and
+    /// [`Stream::change`] write it (`-` the old line, `+` the new one), without building
+    /// the new line apart, comparing it whole or counting its lines. Returns whether it
+    /// was that group.
+    fn one_line_change(&mut self, g: &Group) -> std::io::Result<bool> {
+        let [(r, t)] = &g.patches[..] else {
+            return Ok(false);
+        };
+        let (old, b) = (self.old, g.bytes.clone());
+        let text = &self.texts.as_bytes()[t.clone()];
+        let reach = 2 * self.context + 1;
+        let joins = self
+            .hunk
+            .as_ref()
+            .is_some_and(|h| g.lo <= h.last_hi + reach);
+        // One line whose line end the patch leaves alone and whose text adds none: the
+        // new text is one line too, and it differs exactly when the patch's text does.
+        if !self.fast
+            || g.lo != g.hi
+            || self.color != Color::Never
+            || !joins
+            || r.start < b.start
+            || r.end >= b.end
+            || old[b.end - 1] != b'\n'
+            || memchr::memchr2(b'\n', b'\r', text).is_some()
+        {
+            return Ok(false);
+        }
+        if *text == old[r.clone()] {
+            return Ok(true);
+        }
+        if let Some(h) = &self.hunk {
+            let (from, gap) = (h.last_end, g.lo - h.last_hi - 1);
+            self.context_lines(from, gap, b.start);
+        }
+        let text = &self.texts.as_bytes()[t.clone()];
+        let buf = self.body.buf();
+        buf.push(b'-');
+        buf.extend_from_slice(&old[b.clone()]);
+        buf.push(b'+');
+        buf.extend_from_slice(&old[b.start..r.start]);
+        buf.extend_from_slice(text);
+        buf.extend_from_slice(&old[r.end..b.end]);
+        if let Some(h) = &mut self.hunk {
+            h.old_count += 1;
+            h.new_count += 1;
+            h.last_hi = g.hi;
+            h.last_end = b.end;
+        }
+        self.body.relieve()?;
+        Ok(true)
     }
 
     /// Unchanged lines from byte `from`, `count` of them at most and none past `until`;
@@ -665,6 +727,22 @@ mod tests {
         out
     }
 
+    /// [`unified`] without [`Stream::one_line_change`].
+    fn unified_general(old: &[u8], patches: &[Patch], context: usize) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut s = Stream::new(&mut out, old, "a", "b", context, Color::Never, None);
+        s.fast = false;
+        let mut order: Vec<usize> = (0..patches.len()).collect();
+        crate::rewrite::sort_mostly_sorted(&mut order, |&i| {
+            crate::rewrite::order_key(&patches[i].range, i)
+        });
+        for i in order {
+            crate::rewrite::Emit::patch(&mut s, patches[i].range.clone(), &patches[i].text);
+        }
+        s.finish().unwrap();
+        out
+    }
+
     /// Random programs (every kind of line end, with or without a last one) and random
     /// patch lists (numbers replaced, lines inserted at line starts and at the end): the
     /// diff, applied, gives exactly what the patches give, with every context.
@@ -726,6 +804,11 @@ mod tests {
             let new = crate::rewrite::apply(&old, &patches).unwrap();
             for context in [0, 1, 3] {
                 let d = unified(&old, &patches, "a", "b", context, Color::Never);
+                assert_eq!(
+                    d,
+                    unified_general(&old, &patches, context),
+                    "case {case}, context {context}: the one-line way wrote other bytes"
+                );
                 if new == old {
                     assert!(d.is_empty());
                     continue;
