@@ -220,6 +220,16 @@ impl PointCorrection {
     }
 }
 
+/// `a.hypot(b)`, without the library call when `a` is zero (no gravity coefficient's
+/// error to combine, the usual case), where the library's answer is `|b|` (C99 F.10.4.3).
+fn hypot(a: f64, b: f64) -> f64 {
+    if a == 0.0 {
+        b.abs()
+    } else {
+        a.hypot(b)
+    }
+}
+
 /// The bilinear blend at a point: (corner index, weight) for the four corners of its
 /// patch.
 type Blend = [(usize, f64); 4];
@@ -449,7 +459,7 @@ impl WorkpieceFit {
                     }
                 }
             }
-            c.sd = c.sd.zip_map(&sd, |a, b| a.hypot(b));
+            c.sd = c.sd.zip_map(&sd, hypot);
         }
         Ok(c)
     }

@@ -229,11 +229,10 @@ impl Ctx {
             .find(|t| matches!(t.kind, TokenKind::Word | TokenKind::Ident | TokenKind::Args))
             .map_or(v.start, |t| t.end as usize);
         // Words are separated by spaces unless the block packs two or more words tightly.
-        let spaced = v
-            .tokens
-            .windows(2)
-            .any(|w| w[0].kind == TokenKind::Space && w[1].kind == TokenKind::Word)
-            || v.words.len() < 2;
+        let spaced = v.words.len() < 2
+            || v.tokens
+                .windows(2)
+                .any(|w| w[0].kind == TokenKind::Space && w[1].kind == TokenKind::Word);
         let lower = v
             .words
             .first()

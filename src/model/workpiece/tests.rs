@@ -366,3 +366,28 @@ fn the_field_lowers_the_check_residuals_of_the_chosen_solver() {
     assert!((r.check_before.mean - exact.check.mean).abs() < 1e-12);
     assert!(r.check_after.mean < exact.check.mean);
 }
+
+#[test]
+fn hypot_of_a_zero_is_the_library_hypot() {
+    let values = [
+        0.0,
+        -0.0,
+        1e-300,
+        -3.5,
+        0.0123,
+        7e300,
+        f64::MIN_POSITIVE,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+    ];
+    for a in values {
+        for b in values {
+            let (got, want) = (super::hypot(a, b), a.hypot(b));
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "hypot({a:e}, {b:e}): {got:e} vs {want:e}"
+            );
+        }
+    }
+}
