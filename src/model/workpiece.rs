@@ -440,6 +440,7 @@ impl WorkpieceFit {
     /// sidecar's solver. Target = `p + ds + dg`.
     /// The residual field, where on, is added (`field`) and its standard deviation
     /// combined with the coefficient's in `sd`.
+    #[inline]
     pub fn correction(&self, p: Vec3) -> Result<PointCorrection, FitError> {
         let solver = self.gravity.as_ref().map(|g| g.opts.solver);
         let (mut c, blend) = self.base_parts(p, solver, false)?;
@@ -487,6 +488,7 @@ impl WorkpieceFit {
 
     /// [`WorkpieceFit::base_correction`] and the bilinear blend it used (`None` when
     /// `[bilinear]` is off).
+    #[inline]
     fn base_parts(
         &self,
         p: Vec3,
