@@ -25,6 +25,7 @@ pub(crate) struct Expect {
 
 impl Expect {
     /// The expectation of hole `h` corrected to `corrected`.
+    #[inline]
     pub(crate) fn of(h: &DrillPoint, corrected: [f64; 4]) -> Expect {
         Expect {
             index: h.index,
@@ -164,6 +165,7 @@ impl Expectations {
         }
     }
 
+    #[inline]
     pub(crate) fn push(&mut self, e: &Expect) {
         e.write(&self.last, self.spill.buf());
         self.last = *e;

@@ -83,6 +83,7 @@ impl Tally {
 
     /// Counts one evaluated hole; `su` is the sidecar's units, `limit` its `[limits]
     /// max_correction`.
+    #[inline]
     pub(crate) fn add(&mut self, h: &DrillPoint, seen: Seen, su: Units, limit: Option<f64>) {
         let Seen {
             magnitude,
