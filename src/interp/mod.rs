@@ -456,20 +456,18 @@ impl Interp<'_> {
         }
         let block_delete = tokens[first].kind == TokenKind::BlockDelete;
         // The usual block (coordinates alone) is sorted without the general checks.
-        let bw = match self.coordinates_only(buf.kinds, &buf.words) {
-            Some(bw) => bw,
-            None => {
-                let assignment = buf.kinds.has(TokenKind::Assign);
-                // The lexer put each word with its value in `buf.words` already.
-                let calls = self.gather(src, tokens, buf.kinds, &buf.words, assignment);
-                if assignment {
-                    // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric
-                    // words that would use it are refused where they stand.
-                    return;
-                }
-                self.sort_words(src, tokens, &mut buf.words, calls)
+        let mut bw = BlockWords::default();
+        if !self.coordinates_only(buf.kinds, &buf.words, &mut bw) {
+            let assignment = buf.kinds.has(TokenKind::Assign);
+            // The lexer put each word with its value in `buf.words` already.
+            let calls = self.gather(src, tokens, buf.kinds, &buf.words, assignment);
+            if assignment {
+                // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric
+                // words that would use it are refused where they stand.
+                return;
             }
-        };
+            bw = self.sort_words(src, tokens, &mut buf.words, calls);
+        }
         let b = Block {
             src,
             start,

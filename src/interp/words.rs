@@ -192,10 +192,19 @@ impl Interp<'_> {
 
     /// The words of a block of literal coordinates alone (`X12.5 Y-3.`, `N20 Z-5.`: the
     /// letters X, Y, Z and R, each a number that [`Interp::sort_words`] takes as it
-    /// stands, and block numbers), sorted as `sort_words` sorts them, without its checks, which such a
-    /// block passes; `None` for any other block, which goes the general way. `kinds`: the
+    /// stands, and block numbers), sorted into `bw` (a default [`BlockWords`]) as
+    /// `sort_words` sorts them, without its checks, which such a block passes; `false`
+    /// (and `bw` untouched) for any other block, which goes the general way. `kinds`: the
     /// kinds of the block's tokens (only words, spaces, comments and the line end here).
-    pub(super) fn coordinates_only(&mut self, kinds: Kinds, words: &[Word]) -> Option<BlockWords> {
+    /// The word indices stay in registers and are written once, into the `bw` the block
+    /// keeps (an array built in memory and copied out stalled the loads after it).
+    #[inline]
+    pub(super) fn coordinates_only(
+        &mut self,
+        kinds: Kinds,
+        words: &[Word],
+        bw: &mut BlockWords,
+    ) -> bool {
         const NOT_PLAIN: Kinds = Kinds::of(&[
             TokenKind::Percent,
             TokenKind::BlockDelete,
@@ -209,46 +218,40 @@ impl Interp<'_> {
             TokenKind::OWord,
             TokenKind::Error,
         ]);
-        if kinds.any(NOT_PLAIN) || words.is_empty() {
-            return None;
+        if kinds.any(NOT_PLAIN) || words.is_empty() || !self.sort_fast {
+            return false;
         }
         let d = self.d;
-        if !self.sort_fast {
-            return None;
-        }
         // X, Y, Z and R (the last of each letter, as the general way takes it).
-        let mut at: [Option<usize>; 4] = [None; 4];
+        let (mut x, mut y, mut z, mut r) = (None, None, None, None);
         for (wi, w) in words.iter().enumerate() {
-            let slot = match w.letter {
-                b'X' => Some(0),
-                b'Y' => Some(1),
-                b'Z' => Some(2),
-                b'R' => Some(3),
-                // A block number means nothing to the interpreter.
-                b'N' => None,
-                _ => return None,
+            let Some(n) = w.num else {
+                return false;
             };
-            let n = w.num?;
             // A whole number without a point is the dialect's question (least
             // increments); the repeat word and unknown letters are checked there too.
             if !d.letters[w.letter as usize] || d.repeat_word == Some(w.letter) {
-                return None;
+                return false;
             }
-            if let Some(k) = slot {
-                if !n.has_point() && n.value != 0.0 {
-                    return None;
-                }
-                at[k] = Some(wi);
+            let slot = match w.letter {
+                b'X' => &mut x,
+                b'Y' => &mut y,
+                b'Z' => &mut z,
+                b'R' => &mut r,
+                // A block number means nothing to the interpreter.
+                b'N' => continue,
+                _ => return false,
+            };
+            if !n.has_point() && n.value != 0.0 {
+                return false;
             }
+            *slot = Some(wi);
         }
         self.seen_content = true;
-        let axis = [at[0], at[1], at[2]];
-        Some(BlockWords {
-            axis,
-            tap_axis: axis,
-            r_word: at[3],
-            ..BlockWords::default()
-        })
+        bw.axis = [x, y, z];
+        bw.tap_axis = [x, y, z];
+        bw.r_word = r;
+        true
     }
 
     /// Checks each word against the dialect and sorts out the G and M codes. Modal
