@@ -68,7 +68,17 @@ impl Interp<'_> {
 
     /// Whether a block in cycle mode `code` that names the cycle or an axis is refused
     /// (G53 beside the cycle, the G18/G19 planes; with its error); else it drills.
+    #[inline]
     pub(super) fn cycle_refused(&mut self, b: &Block<'_>, bw: &BlockWords, code: Code) -> bool {
+        if !bw.machine_coords && self.st.plane == 0 {
+            return false;
+        }
+        self.cycle_refusal(b, bw, code)
+    }
+
+    /// The refusal [`Interp::cycle_refused`] found: G53 beside the cycle, or G18/G19.
+    #[cold]
+    fn cycle_refusal(&mut self, b: &Block<'_>, bw: &BlockWords, code: Code) -> bool {
         if bw.machine_coords {
             self.err(
                 b.first.clone(),

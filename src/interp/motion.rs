@@ -11,7 +11,22 @@ impl Interp<'_> {
     /// canned cycle, a drilling call), or when the hole's frame changes (machine
     /// coordinates, units, a reference-point return). `cycle_runs`: a canned cycle
     /// drills in this block; `eff`: the motion mode in force for it.
+    #[inline]
     pub(super) fn leave_hole(
+        &mut self,
+        b: &Block<'_>,
+        bw: &BlockWords,
+        cycle_runs: bool,
+        eff: Motion,
+        holes: &mut Vec<DrillPoint>,
+    ) -> Option<Closure> {
+        // No plunge is open in most blocks.
+        self.st.open.as_ref()?;
+        self.leave_open_hole(b, bw, cycle_runs, eff, holes)
+    }
+
+    /// [`Interp::leave_hole`] with a plunge open.
+    fn leave_open_hole(
         &mut self,
         b: &Block<'_>,
         bw: &BlockWords,

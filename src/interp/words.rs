@@ -48,11 +48,13 @@ pub(super) struct BlockWords {
 
 impl BlockWords {
     /// A canned-cycle code stands in the block.
+    #[inline]
     pub(super) fn has_cycle_code(&self) -> bool {
         self.cycle_word.is_some()
     }
 
     /// Any of X, Y, Z moves.
+    #[inline]
     pub(super) fn has_axis(&self) -> bool {
         self.axis.iter().any(|a| a.is_some())
     }

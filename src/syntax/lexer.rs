@@ -1,7 +1,7 @@
 //! The line lexer. One call lexes one block (up to and including its line end), so the
 //! interpreter can stream a million-line program through a reusable token buffer.
 
-use super::number::{is_space, number_at, scan_number};
+use super::number::{is_space, number_at, scan_number, scan_plain};
 use super::{Diagnostic, Number, Token, TokenKind};
 
 /// The lexical choices that differ between controllers (set by the dialect).
@@ -491,33 +491,58 @@ impl<W: WordSink> Lexer<'_, '_, W> {
     /// when the block is done, `next` being the offset of the next block.
     #[inline]
     fn fast(&mut self, pos: usize) -> Result<usize, usize> {
+        // The kinds are gathered in a local and stored once: updated in the lexer, in
+        // memory, by byte-wide writes, they stalled the word-wide load that follows.
+        let mut kinds = 0;
+        let done = self.fast_tokens(pos, &mut kinds);
+        self.kinds |= kinds;
+        done
+    }
+
+    /// [`Lexer::fast`], the kinds of the tokens pushed going to `kinds`.
+    #[inline]
+    fn fast_tokens(&mut self, pos: usize, kinds: &mut u32) -> Result<usize, usize> {
         let src = self.src;
         let n = src.len();
         let mut i = pos;
+        let mut token = |tokens: &mut Vec<Token>, kind: TokenKind, start: usize, end: usize| {
+            *kinds |= 1 << kind as u32;
+            tokens.push(Token {
+                kind,
+                start: start as u32,
+                end: end as u32,
+            });
+        };
         while i < n {
             let b = src[i];
             let start = i;
             match b {
                 b' ' | b'\t' => {
                     i = run_end(src, i, n, is_space);
-                    self.push(TokenKind::Space, start, i);
+                    token(self.tokens, TokenKind::Space, start, i);
                 }
                 b'\n' | b'\r' => {
+                    let nl = if b == b'\r' && src.get(i + 1) == Some(&b'\n') {
+                        2
+                    } else {
+                        1
+                    };
                     self.end = i;
-                    return Ok(self.line_end_token());
+                    token(self.tokens, TokenKind::Newline, i, i + nl);
+                    return Ok(i + nl);
                 }
                 b'(' if self.opts.paren_comments => {
                     match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
                         Some(k) if src[i + k] == b')' => {
                             i += k + 1;
-                            self.push(TokenKind::Comment, start, i);
+                            token(self.tokens, TokenKind::Comment, start, i);
                         }
                         _ => return Err(start),
                     }
                 }
                 b';' if self.opts.semicolon_comments => {
                     i = line_end(src, i);
-                    self.push(TokenKind::Comment, start, i);
+                    token(self.tokens, TokenKind::Comment, start, i);
                 }
                 _ if b.is_ascii_alphabetic() => {
                     // One letter and a number right after it; `o` words and letters
@@ -530,8 +555,8 @@ impl<W: WordSink> Lexer<'_, '_, W> {
                     {
                         return Err(start);
                     }
-                    let Some(num) =
-                        scan_number(src, i + 1, n, self.opts.spaces_in_words, W::VALUES)
+                    // A number with spaces inside goes the general way.
+                    let Some(num) = scan_plain(src, i + 1, n, self.opts.spaces_in_words, W::VALUES)
                     else {
                         return Err(start);
                     };
@@ -539,7 +564,7 @@ impl<W: WordSink> Lexer<'_, '_, W> {
                     if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
                         return Err(start);
                     }
-                    self.push(TokenKind::Word, start, i);
+                    token(self.tokens, TokenKind::Word, start, i);
                     self.hand_over(b, Some(num));
                 }
                 _ => return Err(start),

@@ -90,8 +90,29 @@ pub(super) fn scan_number(
     spaces_inside: bool,
     parse: bool,
 ) -> Option<Number> {
-    // The usual number (`-12.345`, no space inside) in two tight digit loops; a space
-    // that more of the number follows goes the general way.
+    // The usual number (`-12.345`, no space inside) by [`scan_plain`]; a space that more
+    // of the number follows goes the general way.
+    scan_plain(src, start, end, spaces_inside, parse).or_else(|| {
+        if spaces_inside {
+            scan_spaced_number(src, start, end, parse)
+        } else {
+            None
+        }
+    })
+}
+
+/// A number without spaces inside (`-12.345`, `.5`, `7.`) from `start`, before `end`:
+/// its digit runs read by [`digit_run`]. `None` when there is no digit,
+/// more than 60, or (with `spaces_inside`) spaces that more of the number follows: the
+/// caller reads those byte by byte ([`scan_spaced_number`]).
+#[inline]
+pub(super) fn scan_plain(
+    src: &[u8],
+    start: usize,
+    end: usize,
+    spaces_inside: bool,
+    parse: bool,
+) -> Option<Number> {
     let mut i = start;
     let mut sign = None;
     if i < end && (src[i] == b'+' || src[i] == b'-') {
@@ -99,27 +120,16 @@ pub(super) fn scan_number(
         i += 1;
     }
     // Exact while at most 15 digits were read, the only case in which it is used.
-    let mut mantissa: u64 = 0;
-    let int_start = i;
-    while i < end && src[i].is_ascii_digit() {
-        mantissa = mantissa
-            .wrapping_mul(10)
-            .wrapping_add(u64::from(src[i] - b'0'));
-        i += 1;
-    }
-    let int_digits = i - int_start;
+    let (int_end, mut mantissa) = digit_run(src, i, end, 0);
+    let int_digits = int_end - i;
+    i = int_end;
     let has_point = i < end && src[i] == b'.';
     let mut frac_digits = 0;
     if has_point {
-        i += 1;
-        let frac_start = i;
-        while i < end && src[i].is_ascii_digit() {
-            mantissa = mantissa
-                .wrapping_mul(10)
-                .wrapping_add(u64::from(src[i] - b'0'));
-            i += 1;
-        }
-        frac_digits = i - frac_start;
+        let (frac_end, m) = digit_run(src, i + 1, end, mantissa);
+        frac_digits = frac_end - (i + 1);
+        mantissa = m;
+        i = frac_end;
     }
     if spaces_inside && i < end && is_space(src[i]) {
         let mut j = i;
@@ -127,12 +137,26 @@ pub(super) fn scan_number(
             j += 1;
         }
         if j < end && (src[j].is_ascii_digit() || (src[j] == b'.' && !has_point)) {
-            return scan_spaced_number(src, start, end, parse);
+            return None;
         }
     }
     let value = number_value(parse, int_digits, frac_digits, mantissa, &src[start..i])?;
     let bits = form_bits(sign, int_digits, frac_digits, has_point, false);
     number(value, start, i, bits)
+}
+
+/// The end of the run of ASCII digits from `i` (before `end`), and `m` with those digits
+/// appended (`m * 10^k + digits`, wrapping: exact for up to 19 digits in all). A byte
+/// at a time: the run's length is a branch the processor predicts, so the next token's
+/// position does not wait for the digits (8-byte SWAR runs measured 8 % slower on the
+/// 1,000,000-hole program, whose digit counts repeat).
+#[inline]
+fn digit_run(src: &[u8], mut i: usize, end: usize, mut m: u64) -> (usize, u64) {
+    while i < end && src[i].is_ascii_digit() {
+        m = m.wrapping_mul(10).wrapping_add(u64::from(src[i] - b'0'));
+        i += 1;
+    }
+    (i, m)
 }
 
 /// The value of a number of `int_digits` + `frac_digits` digits whose digits read as
@@ -154,8 +178,9 @@ fn number_value(
         0.0
     } else if digits <= 15 && frac_digits < POW10.len() {
         // Mantissa and power of ten are exact in an f64, so one division rounds
-        // correctly (Clinger's fast path).
-        mantissa as f64 / POW10[frac_digits]
+        // correctly (Clinger's fast path). The mantissa is below 10^15, so the signed
+        // conversion (one instruction) gives the same value as the unsigned one.
+        (mantissa as i64) as f64 / POW10[frac_digits]
     } else {
         long_value(text)?
     })
@@ -163,6 +188,8 @@ fn number_value(
 
 /// The value of a number of more than 15 digits: Rust's float syntax accepts `.5` and
 /// `5.` as written (signs and spaces are dropped; the caller applies the sign).
+#[cold]
+#[inline(never)]
 fn long_value(text: &[u8]) -> Option<f64> {
     let text: String = text
         .iter()
