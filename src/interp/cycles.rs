@@ -104,6 +104,7 @@ impl Interp<'_> {
 
     /// A cycle word's value: as given on the block, else the cycle's modal value (its
     /// `bit` set in `inherited`), else an error (`missing`, `hint`) and `None`.
+    /// `missing` is what the message says after the cycle's `name`.
     #[inline]
     fn given_or_modal(
         &mut self,
@@ -111,7 +112,7 @@ impl Interp<'_> {
         given: Option<f64>,
         modal: Option<f64>,
         (bit, inherited): (u8, &mut u8),
-        missing: std::fmt::Arguments<'_>,
+        (name, missing): (CodeName, &str),
         hint: &str,
     ) -> Option<f64> {
         if given.is_some() {
@@ -121,15 +122,15 @@ impl Interp<'_> {
             *inherited |= bit;
             return modal;
         }
-        self.missing(b, missing, hint);
+        self.missing(b, name, missing, hint);
         None
     }
 
     /// The error of a cycle word neither given nor modal (out of the way of the blocks
-    /// that have it).
+    /// that have it; the message is built only here).
     #[cold]
-    fn missing(&mut self, b: &Block<'_>, missing: std::fmt::Arguments<'_>, hint: &str) {
-        self.err(b.range.clone(), missing.to_string(), hint);
+    fn missing(&mut self, b: &Block<'_>, name: CodeName, missing: &str, hint: &str) {
+        self.err(b.range.clone(), format!("{name}: {missing}"), hint);
     }
 
     /// The Z, R and repeat count of a cycle block, or a refusal (`None`, with its error).
@@ -140,7 +141,7 @@ impl Interp<'_> {
             b.value(bw.axis[2]),
             self.st.cycle_z,
             (inherit::Z, &mut inherited),
-            format_args!("{name}: the hole bottom Z is not given"),
+            (name, "the hole bottom Z is not given"),
             "give Z in the first block of the cycle",
         )?;
         let r_raw = self.given_or_modal(
@@ -148,7 +149,7 @@ impl Interp<'_> {
             b.value(bw.r_word),
             self.st.cycle_r,
             (inherit::R, &mut inherited),
-            format_args!("{name}: the R plane is not given"),
+            (name, "the R plane is not given"),
             "give R in the first block of the cycle",
         )?;
         if inherited & (inherit::Z | inherit::R) != 0
@@ -244,11 +245,7 @@ impl Interp<'_> {
             r_abs = r_raw;
             z_abs = z_raw;
             step = [0.0, 0.0];
-            for a in 0..2 {
-                if let Some(v) = b.value(bw.axis[a]) {
-                    xy[a] = Some(v);
-                }
-            }
+            xy = [b.value(bw.axis[0]).or(xy[0]), b.value(bw.axis[1]).or(xy[1])];
         }
         if bw.axis[0].is_none() {
             inherited |= inherit::X;

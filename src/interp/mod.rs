@@ -107,16 +107,62 @@ pub struct Word {
     pub num: Option<Number>,
 }
 
+/// The words of a block as the lexer hands them over, and what
+/// [`Interp::coordinates_only`] asks of them, noted on the way in: so the usual block's
+/// words are not walked again to find it is coordinates alone.
+#[derive(Default)]
+struct WordBuf {
+    list: Vec<Word>,
+    /// Every word so far is a literal number on X, Y, Z or R written with a point (or
+    /// zero), or on N (a block number). Whether the dialect takes those letters as they
+    /// stand is the interpreter's question ([`Interp::plain_letters`]).
+    plain: bool,
+    /// One more than the index of the last X, Y, Z and R word (0: none).
+    at: [u32; 4],
+}
+
+impl WordBuf {
+    /// Empty, for the next block.
+    #[inline]
+    fn clear(&mut self) {
+        self.list.clear();
+        self.plain = true;
+        self.at = [0; 4];
+    }
+
+    /// Word `k` of [`WordBuf::at`], as a word index.
+    #[inline]
+    fn at(&self, k: usize) -> Option<usize> {
+        let v = self.at[k];
+        (v != 0).then(|| v as usize - 1)
+    }
+}
+
 /// The lexer hands each word of a block straight to the block's word buffer.
-impl WordSink for Vec<Word> {
+impl WordSink for WordBuf {
     const VALUES: bool = true;
     #[inline]
     fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
-        self.push(Word {
-            letter: letter.to_ascii_uppercase(),
-            tok,
-            num,
-        });
+        let letter = letter.to_ascii_uppercase();
+        let slot = match letter {
+            b'X' => 0,
+            b'Y' => 1,
+            b'Z' => 2,
+            b'R' => 3,
+            b'N' => 4,
+            _ => 5,
+        };
+        match num {
+            // Zero is zero in any increment; another whole number is the dialect's
+            // question (least increments).
+            Some(n) if slot < 4 && (n.has_point() || n.value == 0.0) => {
+                // Blocks have fewer than 2^32 words: the source is below 4 GB.
+                self.at[slot] = self.list.len() as u32 + 1;
+            }
+            Some(_) if slot == 4 => {}
+            _ => self.plain = false,
+        }
+        self.list.push(Word { letter, tok, num });
     }
 }
 
@@ -347,7 +393,7 @@ struct Buffers {
     tokens: Vec<Token>,
     lex_diags: Vec<Diagnostic>,
     /// The block's words, as the lexer found them (then checked).
-    words: Vec<Word>,
+    words: WordBuf,
     /// The kinds of the block's tokens.
     kinds: Kinds,
     holes: Vec<DrillPoint>,
@@ -365,7 +411,10 @@ fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, sort_fast: b
     it.sort_fast = sort_fast;
     let mut buf = Buffers {
         tokens: Vec::with_capacity(32),
-        words: Vec::with_capacity(16),
+        words: WordBuf {
+            list: Vec::with_capacity(16),
+            ..WordBuf::default()
+        },
         holes: Vec::with_capacity(4),
         lex_diags: Vec::new(),
         kinds: Kinds::default(),
@@ -457,23 +506,24 @@ impl Interp<'_> {
         let block_delete = tokens[first].kind == TokenKind::BlockDelete;
         // The usual block (coordinates alone) is sorted without the general checks.
         let mut bw = BlockWords::default();
-        if !self.coordinates_only(buf.kinds, &buf.words, &mut bw) {
+        let plain = self.coordinates_only(buf.kinds, &buf.words, &mut bw);
+        if !plain {
             let assignment = buf.kinds.has(TokenKind::Assign);
             // The lexer put each word with its value in `buf.words` already.
-            let calls = self.gather(src, tokens, buf.kinds, &buf.words, assignment);
+            let calls = self.gather(src, tokens, buf.kinds, &buf.words.list, assignment);
             if assignment {
                 // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric
                 // words that would use it are refused where they stand.
                 return;
             }
-            bw = self.sort_words(src, tokens, &mut buf.words, calls);
+            bw = self.sort_words(src, tokens, &mut buf.words.list, calls);
         }
         let b = Block {
             src,
             start,
             line,
             tokens,
-            words: &buf.words,
+            words: &buf.words.list,
             first: tokens[first].range(),
             range: start..tokens.last().map_or(start, |t| t.end as usize),
         };
@@ -481,7 +531,8 @@ impl Interp<'_> {
 
         let eff = bw.new_motion.unwrap_or(self.st.motion);
         let cycle_runs = matches!(eff, Motion::Cycle(_)) && (bw.has_cycle_code() || bw.has_axis());
-        if cycle_runs {
+        // Coordinates alone pass where the dialect's cycle blocks take all their letters.
+        if cycle_runs && !(plain && self.plain_cycle_words) {
             self.check_cycle_words(&b);
         }
         let closes = self.leave_hole(&b, &bw, cycle_runs, eff, holes);

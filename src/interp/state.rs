@@ -118,6 +118,12 @@ pub(super) struct Interp<'d> {
     /// Blocks of coordinates alone are sorted by `coordinates_only` (false only in the
     /// test that compares it with the general way).
     pub sort_fast: bool,
+    /// The dialect takes X, Y, Z, R and N as they stand: all are address letters and
+    /// none is the repeat word (`coordinates_only` then asks the word buffer's notes).
+    pub plain_letters: bool,
+    /// X, Y, Z, R and N all mean something on a canned-cycle block of the dialect
+    /// (`check_cycle_words` finds nothing to say about a block of coordinates alone).
+    pub plain_cycle_words: bool,
 }
 
 impl<'d> Interp<'d> {
@@ -136,6 +142,10 @@ impl<'d> Interp<'d> {
             ended: false,
             seen_content: false,
             sort_fast: true,
+            plain_letters: b"XYZRN"
+                .iter()
+                .all(|&l| d.letters[l as usize] && d.repeat_word != Some(l)),
+            plain_cycle_words: b"XYZRN".iter().all(|&l| d.cycle_words[l as usize]),
         }
     }
 

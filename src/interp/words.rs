@@ -3,7 +3,7 @@
 //! value that the motion, cycle and call parts read.
 
 use super::state::Interp;
-use super::{Lossy, Motion, Word};
+use super::{Lossy, Motion, Word, WordBuf};
 use crate::dialect::{code_of, Code, IntegerCoordinates};
 use crate::syntax::{Kinds, Number, Token, TokenKind};
 use crate::units::Units;
@@ -198,13 +198,13 @@ impl Interp<'_> {
     /// `sort_words` sorts them, without its checks, which such a block passes; `false`
     /// (and `bw` untouched) for any other block, which goes the general way. `kinds`: the
     /// kinds of the block's tokens (only words, spaces, comments and the line end here).
-    /// The word indices stay in registers and are written once, into the `bw` the block
-    /// keeps (an array built in memory and copied out stalled the loads after it).
+    /// Where the dialect takes all five letters as they stand, the buffer's own notes
+    /// answer; else each word is asked.
     #[inline]
     pub(super) fn coordinates_only(
         &mut self,
         kinds: Kinds,
-        words: &[Word],
+        words: &WordBuf,
         bw: &mut BlockWords,
     ) -> bool {
         const NOT_PLAIN: Kinds = Kinds::of(&[
@@ -220,20 +220,39 @@ impl Interp<'_> {
             TokenKind::OWord,
             TokenKind::Error,
         ]);
-        if kinds.any(NOT_PLAIN) || words.is_empty() || !self.sort_fast {
+        if kinds.any(NOT_PLAIN) || words.list.is_empty() || !self.sort_fast {
             return false;
         }
+        let axis = if self.plain_letters {
+            if !words.plain {
+                return false;
+            }
+            [words.at(0), words.at(1), words.at(2), words.at(3)]
+        } else {
+            match self.coordinate_words(&words.list) {
+                Some(at) => at,
+                None => return false,
+            }
+        };
+        self.seen_content = true;
+        bw.axis = [axis[0], axis[1], axis[2]];
+        bw.tap_axis = bw.axis;
+        bw.r_word = axis[3];
+        true
+    }
+
+    /// [`Interp::coordinates_only`] word by word, for a dialect that does not take all
+    /// of X, Y, Z, R and N as they stand: the last X, Y, Z and R word, or `None`.
+    fn coordinate_words(&self, words: &[Word]) -> Option<[Option<usize>; 4]> {
         let d = self.d;
         // X, Y, Z and R (the last of each letter, as the general way takes it).
         let (mut x, mut y, mut z, mut r) = (None, None, None, None);
         for (wi, w) in words.iter().enumerate() {
-            let Some(n) = w.num else {
-                return false;
-            };
+            let n = w.num?;
             // A whole number without a point is the dialect's question (least
             // increments); the repeat word and unknown letters are checked there too.
             if !d.letters[w.letter as usize] || d.repeat_word == Some(w.letter) {
-                return false;
+                return None;
             }
             let slot = match w.letter {
                 b'X' => &mut x,
@@ -242,18 +261,14 @@ impl Interp<'_> {
                 b'R' => &mut r,
                 // A block number means nothing to the interpreter.
                 b'N' => continue,
-                _ => return false,
+                _ => return None,
             };
             if !n.has_point() && n.value != 0.0 {
-                return false;
+                return None;
             }
             *slot = Some(wi);
         }
-        self.seen_content = true;
-        bw.axis = [x, y, z];
-        bw.tap_axis = [x, y, z];
-        bw.r_word = r;
-        true
+        Some([x, y, z, r])
     }
 
     /// Checks each word against the dialect and sorts out the G and M codes. Modal
