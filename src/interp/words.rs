@@ -235,8 +235,10 @@ impl Interp<'_> {
             }
         };
         self.seen_content = true;
+        // Both from the registers: copying `bw.axis` back out of memory right after
+        // writing it stalled the load.
         bw.axis = [axis[0], axis[1], axis[2]];
-        bw.tap_axis = bw.axis;
+        bw.tap_axis = [axis[0], axis[1], axis[2]];
         bw.r_word = axis[3];
         true
     }
