@@ -146,14 +146,37 @@ pub(super) fn scan_plain(
 }
 
 /// The end of the run of ASCII digits from `i` (before `end`), and `m` with those digits
-/// appended (`m * 10^k + digits`, wrapping: exact for up to 19 digits in all). A byte
-/// at a time: the run's length is a branch the processor predicts, so the next token's
-/// position does not wait for the digits (8-byte SWAR runs measured 8 % slower on the
-/// 1,000,000-hole program, whose digit counts repeat).
+/// appended (`m * 10^k + digits`, wrapping: exact for up to 19 digits in all). Four
+/// bytes at a time, each tested and added in turn (one bounds test per four, a branch
+/// per digit that the processor predicts, so the next token's position does not wait
+/// for the digits: 8-byte SWAR runs measured 8 % slower on the 1,000,000-hole program,
+/// whose digit counts repeat); the last bytes one by one.
 #[inline]
 fn digit_run(src: &[u8], mut i: usize, end: usize, mut m: u64) -> (usize, u64) {
-    while i < end && src[i].is_ascii_digit() {
-        m = m.wrapping_mul(10).wrapping_add(u64::from(src[i] - b'0'));
+    let s = &src[..end.min(src.len())];
+    let digit = |b: u8| {
+        let d = b.wrapping_sub(b'0');
+        (d <= 9).then_some(u64::from(d))
+    };
+    while let Some(&[a, b, c, d]) = s.get(i..i + 4) {
+        let Some(a) = digit(a) else { return (i, m) };
+        m = m.wrapping_mul(10).wrapping_add(a);
+        let Some(b) = digit(b) else {
+            return (i + 1, m);
+        };
+        m = m.wrapping_mul(10).wrapping_add(b);
+        let Some(c) = digit(c) else {
+            return (i + 2, m);
+        };
+        m = m.wrapping_mul(10).wrapping_add(c);
+        let Some(d) = digit(d) else {
+            return (i + 3, m);
+        };
+        m = m.wrapping_mul(10).wrapping_add(d);
+        i += 4;
+    }
+    while let Some(d) = s.get(i).and_then(|&b| digit(b)) {
+        m = m.wrapping_mul(10).wrapping_add(d);
         i += 1;
     }
     (i, m)
