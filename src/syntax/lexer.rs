@@ -518,7 +518,11 @@ impl<W: WordSink> Lexer<'_, '_, W> {
             let start = i;
             match b {
                 b' ' | b'\t' => {
-                    i = run_end(src, i, n, is_space);
+                    // Mostly one space between words.
+                    i += 1;
+                    if i < n && is_space(src[i]) {
+                        i = run_end(src, i, n, is_space);
+                    }
                     token(self.tokens, TokenKind::Space, start, i);
                 }
                 b'\n' | b'\r' => {
@@ -546,16 +550,11 @@ impl<W: WordSink> Lexer<'_, '_, W> {
                 }
                 _ if b.is_ascii_alphabetic() => {
                     // One letter and a number right after it; `o` words and letters
-                    // followed by anything else go the general way.
-                    let Some(&v) = src.get(i + 1) else {
-                        return Err(start);
-                    };
-                    if !(v.is_ascii_digit() || v == b'.' || v == b'+' || v == b'-')
-                        || (self.opts.o_words && (b == b'o' || b == b'O'))
-                    {
+                    // followed by anything else (no digit right after the letter, or a
+                    // number with spaces inside) go the general way.
+                    if self.opts.o_words && (b == b'o' || b == b'O') {
                         return Err(start);
                     }
-                    // A number with spaces inside goes the general way.
                     let Some(num) = scan_plain(src, i + 1, n, self.opts.spaces_in_words, W::VALUES)
                     else {
                         return Err(start);
