@@ -481,97 +481,6 @@ impl<W: WordSink> Lexer<'_, '_, W> {
         self.words.word(self.tokens.len() - 1, letter, n);
     }
 
-    /// The usual shape of a block in one pass, without first finding its line end:
-    /// address words with literal numbers (`X12.5`), spaces, `( )` and `;` comments and
-    /// the line end, pushed as the general lexer pushes them. At the first byte that
-    /// could mean anything else (another token, an error, a number with spaces inside,
-    /// a value after a space) it stops at that token's start: `Err(i)` with `i` where
-    /// the general lexer goes on (the tokens before it are the ones it would have made,
-    /// for it looks at nothing before a token but whether one stood there). `Ok(next)`
-    /// when the block is done, `next` being the offset of the next block.
-    #[inline]
-    fn fast(&mut self, pos: usize) -> Result<usize, usize> {
-        // The kinds are gathered in a local and stored once: updated in the lexer, in
-        // memory, by byte-wide writes, they stalled the word-wide load that follows.
-        let mut kinds = 0;
-        let done = self.fast_tokens(pos, &mut kinds);
-        self.kinds |= kinds;
-        done
-    }
-
-    /// [`Lexer::fast`], the kinds of the tokens pushed going to `kinds`.
-    #[inline]
-    fn fast_tokens(&mut self, pos: usize, kinds: &mut u32) -> Result<usize, usize> {
-        let src = self.src;
-        let n = src.len();
-        let mut i = pos;
-        let mut token = |tokens: &mut Vec<Token>, kind: TokenKind, start: usize, end: usize| {
-            *kinds |= 1 << kind as u32;
-            tokens.push(Token {
-                kind,
-                start: start as u32,
-                end: end as u32,
-            });
-        };
-        while i < n {
-            let b = src[i];
-            let start = i;
-            match b {
-                b' ' | b'\t' => {
-                    // Mostly one space between words.
-                    i += 1;
-                    if i < n && is_space(src[i]) {
-                        i = run_end(src, i, n, is_space);
-                    }
-                    token(self.tokens, TokenKind::Space, start, i);
-                }
-                b'\n' | b'\r' => {
-                    let nl = if b == b'\r' && src.get(i + 1) == Some(&b'\n') {
-                        2
-                    } else {
-                        1
-                    };
-                    self.end = i;
-                    token(self.tokens, TokenKind::Newline, i, i + nl);
-                    return Ok(i + nl);
-                }
-                b'(' if self.opts.paren_comments => {
-                    match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
-                        Some(k) if src[i + k] == b')' => {
-                            i += k + 1;
-                            token(self.tokens, TokenKind::Comment, start, i);
-                        }
-                        _ => return Err(start),
-                    }
-                }
-                b';' if self.opts.semicolon_comments => {
-                    i = line_end(src, i);
-                    token(self.tokens, TokenKind::Comment, start, i);
-                }
-                _ if b.is_ascii_alphabetic() => {
-                    // One letter and a number right after it; `o` words and letters
-                    // followed by anything else (no digit right after the letter, or a
-                    // number with spaces inside) go the general way.
-                    if self.opts.o_words && (b == b'o' || b == b'O') {
-                        return Err(start);
-                    }
-                    let Some(num) = scan_plain(src, i + 1, n, self.opts.spaces_in_words, W::VALUES)
-                    else {
-                        return Err(start);
-                    };
-                    i = num.end as usize;
-                    if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
-                        return Err(start);
-                    }
-                    token(self.tokens, TokenKind::Word, start, i);
-                    self.hand_over(b, Some(num));
-                }
-                _ => return Err(start),
-            }
-        }
-        Ok(n)
-    }
-
     fn malformed_end(&self, mut i: usize) -> usize {
         while i < self.end && (self.src[i] == b'.' || self.src[i].is_ascii_digit()) {
             i += 1;
@@ -594,6 +503,91 @@ fn describe_byte(b: u8) -> String {
     } else {
         format!("byte 0x{b:02x}")
     }
+}
+
+/// The usual shape of a block in one pass, without first finding its line end:
+/// address words with literal numbers (`X12.5`), spaces, `( )` and `;` comments and the
+/// line end, pushed as the general lexer pushes them, the kinds of the tokens going to
+/// `kinds`. At the first byte that could mean anything else (another token, an error, a
+/// number with spaces inside, a value after a space) it stops at that token's start:
+/// `Err(i)` with `i` where the general lexer goes on (the tokens before it are the ones
+/// it would have made, for it looks at nothing before a token but whether one stood
+/// there). `Ok(next)` when the block is done, `next` being the offset of the next block.
+/// A function of its own, not a [`Lexer`] method: the usual block builds no lexer, and
+/// the buffers and kinds stay in registers (the kinds, updated in memory by byte-wide
+/// writes, stalled the word-wide load after them).
+#[inline]
+fn fast<W: WordSink>(
+    src: &[u8],
+    pos: usize,
+    opts: &LexOptions,
+    tokens: &mut Vec<Token>,
+    words: &mut W,
+    kinds: &mut u32,
+) -> Result<usize, usize> {
+    let n = src.len();
+    let mut i = pos;
+    let mut token = |tokens: &mut Vec<Token>, kind: TokenKind, start: usize, end: usize| {
+        *kinds |= 1 << kind as u32;
+        tokens.push(Token {
+            kind,
+            start: start as u32,
+            end: end as u32,
+        });
+    };
+    while i < n {
+        let b = src[i];
+        let start = i;
+        match b {
+            b' ' | b'\t' => {
+                // Mostly one space between words.
+                i += 1;
+                if i < n && is_space(src[i]) {
+                    i = run_end(src, i, n, is_space);
+                }
+                token(tokens, TokenKind::Space, start, i);
+            }
+            b'\n' | b'\r' => {
+                let nl = if b == b'\r' && src.get(i + 1) == Some(&b'\n') {
+                    2
+                } else {
+                    1
+                };
+                token(tokens, TokenKind::Newline, i, i + nl);
+                return Ok(i + nl);
+            }
+            b'(' if opts.paren_comments => match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
+                Some(k) if src[i + k] == b')' => {
+                    i += k + 1;
+                    token(tokens, TokenKind::Comment, start, i);
+                }
+                _ => return Err(start),
+            },
+            b';' if opts.semicolon_comments => {
+                i = line_end(src, i);
+                token(tokens, TokenKind::Comment, start, i);
+            }
+            _ if b.is_ascii_alphabetic() => {
+                // One letter and a number right after it; `o` words and letters followed
+                // by anything else (no digit right after the letter, or a number with
+                // spaces inside) go the general way.
+                if opts.o_words && (b == b'o' || b == b'O') {
+                    return Err(start);
+                }
+                let Some(num) = scan_plain(src, i + 1, n, opts.spaces_in_words, W::VALUES) else {
+                    return Err(start);
+                };
+                i = num.end as usize;
+                if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
+                    return Err(start);
+                }
+                token(tokens, TokenKind::Word, start, i);
+                words.word(tokens.len() - 1, b, Some(num));
+            }
+            _ => return Err(start),
+        }
+    }
+    Ok(n)
 }
 
 /// Lexes the block starting at `pos` up to and including its line end, appending tokens
@@ -620,20 +614,20 @@ pub(crate) fn lex_line_words<W: WordSink>(
     diags: &mut Vec<Diagnostic>,
     words: &mut W,
 ) -> (usize, Kinds) {
+    let mut kinds = 0;
+    let at = match fast(src, pos, opts, tokens, words, &mut kinds) {
+        Ok(next) => return (next, Kinds(kinds)),
+        Err(at) => at,
+    };
     let mut lx = Lexer {
         src,
-        end: src.len(),
+        end: line_end(src, at),
         opts,
         tokens,
         diags,
         words,
-        kinds: 0,
+        kinds,
     };
-    let at = match lx.fast(pos) {
-        Ok(next) => return (next, Kinds(lx.kinds)),
-        Err(at) => at,
-    };
-    lx.end = line_end(src, at);
     // The block's tokens so far are spaces, or there are none.
     let at_block_start = lx.kinds & !(1 << TokenKind::Space as u32) == 0;
     lx.run(at, at_block_start);
