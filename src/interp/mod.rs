@@ -401,14 +401,33 @@ struct Buffers {
 
 /// Walks the whole program, showing each block to `obs`. Never panics on any input.
 pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
-    run_with(src, dialect, obs, true)
+    run_with(src, dialect, obs, Ways::FAST)
 }
 
-/// [`run`]; `sort_fast` false sorts every block's words the general way (for the test
-/// that compares the two).
-fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, sort_fast: bool) -> Outcome {
+/// Which shortcuts a run takes: all of them, but in the test that compares each with the
+/// general way.
+#[derive(Clone, Copy)]
+struct Ways {
+    /// Blocks of coordinates alone are sorted by `coordinates_only`.
+    coordinates: bool,
+    /// `coordinates_only` takes the word buffer's notes, and `check_cycle_words` is
+    /// skipped for such a block, where the dialect allows (else each word is asked).
+    notes: bool,
+}
+
+impl Ways {
+    const FAST: Ways = Ways {
+        coordinates: true,
+        notes: true,
+    };
+}
+
+/// [`run`], taking the shortcuts `ways` allows.
+fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, ways: Ways) -> Outcome {
     let mut it = Interp::new(dialect);
-    it.sort_fast = sort_fast;
+    it.sort_fast = ways.coordinates;
+    it.plain_letters &= ways.notes;
+    it.plain_cycle_words &= ways.notes;
     let mut buf = Buffers {
         tokens: Vec::with_capacity(32),
         words: WordBuf {

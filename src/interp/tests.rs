@@ -292,8 +292,9 @@ impl Observer for Seen {
     }
 }
 
-/// Blocks of coordinates alone, sorted without the general checks, give every observer
-/// and every outcome what the general way gives: on random programs of the words that
+/// Blocks of coordinates alone, sorted without the general checks (by the word buffer's
+/// notes, or asking each word), give every observer and every outcome what the general
+/// way gives: on random programs of the words that
 /// decide between the two (coordinates with and without a point, parametric values,
 /// block numbers, repeat words, codes, comments, errors) in every word-address dialect.
 #[test]
@@ -375,11 +376,24 @@ fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
             src.push('\n');
         }
         let d = &dialects[case % dialects.len()];
-        let (mut fast, mut general) = (Seen::default(), Seen::default());
-        let a = run_with(src.as_bytes(), d, &mut fast, true);
-        let b = run_with(src.as_bytes(), d, &mut general, false);
-        assert_eq!(fast.0, general.0, "{src}");
-        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+        let general_way = Ways {
+            coordinates: false,
+            notes: false,
+        };
+        // The word buffer's notes, and without them each word asked (as for a dialect
+        // that does not take X, Y, Z, R and N as they stand).
+        let word_by_word = Ways {
+            coordinates: true,
+            notes: false,
+        };
+        let mut general = Seen::default();
+        let b = run_with(src.as_bytes(), d, &mut general, general_way);
+        for ways in [Ways::FAST, word_by_word] {
+            let mut fast = Seen::default();
+            let a = run_with(src.as_bytes(), d, &mut fast, ways);
+            assert_eq!(fast.0, general.0, "{src}");
+            assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+        }
         fast_blocks += src
             .lines()
             .filter(|l| {
