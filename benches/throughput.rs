@@ -86,10 +86,11 @@ impl Observer for Counter {
     }
 }
 
-/// Keeps nothing, as `holecomp check` does.
+/// Keeps nothing and reads no tokens, as `holecomp check` does.
 struct Ignore;
 
 impl Observer for Ignore {
+    const TOKENS: bool = false;
     fn block(&mut self, _: &BlockView<'_>) {}
 }
 

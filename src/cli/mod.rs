@@ -502,6 +502,8 @@ fn holes(
 struct Ignore;
 
 impl interp::Observer for Ignore {
+    // Reads no tokens: the usual block is lexed without them.
+    const TOKENS: bool = false;
     fn block(&mut self, _: &interp::BlockView<'_>) {}
 }
 

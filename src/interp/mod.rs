@@ -13,7 +13,9 @@ mod state;
 mod words;
 
 use crate::dialect::{code_name, Code, CodeName, Dialect};
-use crate::syntax::{lex_line_words, Diagnostic, Kinds, Number, Token, TokenKind, WordSink};
+use crate::syntax::{
+    lex_line_words, lex_plain_words, Diagnostic, Kinds, Number, Token, TokenKind, WordSink,
+};
 use crate::units::Units;
 use serde::Serialize;
 use state::Interp;
@@ -279,6 +281,12 @@ pub struct Closure {
 
 /// Sees every block the interpreter executes.
 pub trait Observer {
+    /// Whether the observer reads [`BlockView::tokens`] (and [`Word::tok`]). One that
+    /// does not (a checker that needs only the [`Outcome`]) lets the interpreter skip
+    /// storing the tokens of the usual block (literal coordinates alone): that block's
+    /// view then has no tokens, and its words the token index `usize::MAX`.
+    const TOKENS: bool = true;
+
     /// Called once per block, in program order, until the program ends.
     fn block(&mut self, view: &BlockView<'_>);
 }
@@ -376,9 +384,16 @@ struct Block<'a> {
 }
 
 impl Block<'_> {
-    /// The byte range of word `wi`.
+    /// The byte range of word `wi`. A block lexed without its tokens
+    /// ([`Observer::TOKENS`]) holds only words whose number follows the letter, so the
+    /// word is the letter and its number.
     fn word_range(&self, wi: usize) -> Range<usize> {
-        self.tokens[self.words[wi].tok].range()
+        let w = &self.words[wi];
+        match (self.tokens.get(w.tok), w.num) {
+            (Some(t), _) => t.range(),
+            (None, Some(n)) => n.range().start - 1..n.range().end,
+            (None, None) => self.first.clone(),
+        }
     }
 
     /// The literal value of word `wi`, if there is one.
@@ -423,7 +438,7 @@ impl Ways {
 }
 
 /// [`run`], taking the shortcuts `ways` allows.
-fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, ways: Ways) -> Outcome {
+fn run_with<O: Observer>(src: &[u8], dialect: &Dialect, obs: &mut O, ways: Ways) -> Outcome {
     let mut it = Interp::new(dialect);
     it.sort_fast = ways.coordinates;
     it.plain_letters &= ways.notes;
@@ -438,6 +453,10 @@ fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, ways: Ways) 
         lex_diags: Vec::new(),
         kinds: Kinds::default(),
     };
+    // An observer that reads no tokens gets none for the blocks of literal coordinates
+    // alone that need none either: such a block (the buffer's notes say so) passes every
+    // check the words could fail, where the dialect takes those letters as they stand.
+    let tokenless = !O::TOKENS && it.sort_fast && it.plain_letters && it.plain_cycle_words;
     let mut pos = 0;
     let mut line = 0u32;
     let mut outcome = Outcome::default();
@@ -447,21 +466,34 @@ fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, ways: Ways) 
         buf.lex_diags.clear();
         buf.words.clear();
         let start = pos;
-        (pos, buf.kinds) = lex_line_words(
-            src,
-            pos,
-            &dialect.lex,
-            &mut buf.tokens,
-            &mut buf.lex_diags,
-            &mut buf.words,
-        );
+        let plain = if tokenless {
+            lex_plain_words(src, pos, &dialect.lex, &mut buf.words).filter(|_| buf.words.plain)
+        } else {
+            None
+        };
+        (pos, buf.kinds) = match plain {
+            Some(lexed) => lexed,
+            None => {
+                if tokenless {
+                    buf.words.clear();
+                }
+                lex_line_words(
+                    src,
+                    pos,
+                    &dialect.lex,
+                    &mut buf.tokens,
+                    &mut buf.lex_diags,
+                    &mut buf.words,
+                )
+            }
+        };
         outcome.blocks += 1;
         if it.ended {
             continue;
         }
         it.diags.append(&mut buf.lex_diags);
         buf.holes.clear();
-        it.block(src, start, line, &mut buf, obs);
+        it.block(src, start..pos, line, &mut buf, obs);
         if it.ended && outcome.ended_at.is_none() {
             outcome.ended_at = Some(pos);
             it.finish_hole(src, pos, line, obs);
@@ -500,32 +532,46 @@ impl Interp<'_> {
     /// loop of [`run_with`], its only caller (measured 5 % faster on the 1,000,000-hole
     /// program: no call, and the buffers stay where the loop keeps them).
     #[inline(always)]
+    /// `range`: the block's bytes, line end included.
     fn block(
         &mut self,
         src: &[u8],
-        start: usize,
+        range: Range<usize>,
         line: u32,
         buf: &mut Buffers,
         obs: &mut impl Observer,
     ) {
+        let start = range.start;
         let tokens = &buf.tokens[..];
         if !buf.kinds.significant() {
             return;
         }
-        let significant = tokens.iter().position(|t| {
-            !matches!(
-                t.kind,
-                TokenKind::Space | TokenKind::Newline | TokenKind::Comment
+        let (first, block_delete) = if tokens.is_empty() {
+            // Lexed without its tokens (see `run_with`): literal coordinates alone, each
+            // number right after its letter. Block-wide messages point at the first word.
+            let Some(n) = buf.words.list.first().and_then(|w| w.num) else {
+                return;
+            };
+            (n.range().start - 1..n.range().end, false)
+        } else {
+            let significant = tokens.iter().position(|t| {
+                !matches!(
+                    t.kind,
+                    TokenKind::Space | TokenKind::Newline | TokenKind::Comment
+                )
+            });
+            let Some(first) = significant else {
+                return;
+            };
+            if tokens[first].kind == TokenKind::Percent {
+                self.percent(src, tokens[first].range());
+                return;
+            }
+            (
+                tokens[first].range(),
+                tokens[first].kind == TokenKind::BlockDelete,
             )
-        });
-        let Some(first) = significant else {
-            return;
         };
-        if tokens[first].kind == TokenKind::Percent {
-            self.percent(src, tokens[first].range());
-            return;
-        }
-        let block_delete = tokens[first].kind == TokenKind::BlockDelete;
         // The usual block (coordinates alone) is sorted without the general checks.
         let mut bw = BlockWords::default();
         let plain = self.coordinates_only(buf.kinds, &buf.words, &mut bw);
@@ -546,8 +592,8 @@ impl Interp<'_> {
             line,
             tokens,
             words: &buf.words.list,
-            first: tokens[first].range(),
-            range: start..tokens.last().map_or(start, |t| t.end as usize),
+            first,
+            range: start..tokens.last().map_or(range.end, |t| t.end as usize),
         };
         let holes = &mut buf.holes;
 

@@ -266,16 +266,24 @@ fn a_cycle_without_z_or_r_is_refused_and_later_blocks_inherit_them() {
     );
 }
 
-/// Every block as an observer sees it, in words.
+/// Every block as an observer sees it, in words; with `TOKENS` false, as an observer
+/// that reads no tokens sees it (the tokens and the words' token indices left out).
 #[derive(Default)]
-struct Seen(Vec<String>);
+struct Seen<const TOKENS: bool>(Vec<String>);
 
-impl Observer for Seen {
+impl<const T: bool> Observer for Seen<T> {
+    const TOKENS: bool = T;
     fn block(&mut self, v: &BlockView<'_>) {
+        let words: Vec<_> = v.words.iter().map(|w| (w.letter, w.num)).collect();
+        let (tokens, words) = if T {
+            (format!("{:?}", v.tokens), format!("{:?}", v.words))
+        } else {
+            (String::new(), format!("{words:?}"))
+        };
         self.0.push(format!(
-            "{:?} {:?} {} {} {:?} {} {:?} {:?} {:?} {:?} {:?} {} {:?} {:?}",
-            v.tokens,
-            v.words,
+            "{} {} {} {} {:?} {} {:?} {:?} {:?} {:?} {:?} {} {:?} {:?}",
+            tokens,
+            words,
             v.line,
             v.start,
             v.units,
@@ -293,8 +301,8 @@ impl Observer for Seen {
 }
 
 /// Blocks of coordinates alone, sorted without the general checks (by the word buffer's
-/// notes, or asking each word), give every observer and every outcome what the general
-/// way gives: on random programs of the words that
+/// notes, or asking each word; lexed without their tokens for an observer that reads
+/// none), give every observer and every outcome what the general way gives: on random programs of the words that
 /// decide between the two (coordinates with and without a point, parametric values,
 /// block numbers, repeat words, codes, comments, errors) in every word-address dialect.
 #[test]
@@ -386,14 +394,21 @@ fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
             coordinates: true,
             notes: false,
         };
-        let mut general = Seen::default();
+        let mut general = Seen::<true>::default();
         let b = run_with(src.as_bytes(), d, &mut general, general_way);
         for ways in [Ways::FAST, word_by_word] {
-            let mut fast = Seen::default();
+            let mut fast = Seen::<true>::default();
             let a = run_with(src.as_bytes(), d, &mut fast, ways);
             assert_eq!(fast.0, general.0, "{src}");
             assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
         }
+        // An observer that reads no tokens: the usual blocks are lexed without them.
+        let mut general = Seen::<false>::default();
+        run_with(src.as_bytes(), d, &mut general, general_way);
+        let mut fast = Seen::<false>::default();
+        let a = run_with(src.as_bytes(), d, &mut fast, Ways::FAST);
+        assert_eq!(fast.0, general.0, "{src}");
+        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
         fast_blocks += src
             .lines()
             .filter(|l| {

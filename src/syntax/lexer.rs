@@ -516,8 +516,10 @@ fn describe_byte(b: u8) -> String {
 /// A function of its own, not a [`Lexer`] method: the usual block builds no lexer, and
 /// the buffers and kinds stay in registers (the kinds, updated in memory by byte-wide
 /// writes, stalled the word-wide load after them).
+/// With `TOKENS` false no token is stored (the kinds are still gathered), and each word
+/// goes to the sink with the token index `usize::MAX` ([`lex_plain_words`]).
 #[inline]
-fn fast<W: WordSink>(
+fn fast<W: WordSink, const TOKENS: bool>(
     src: &[u8],
     pos: usize,
     opts: &LexOptions,
@@ -529,11 +531,13 @@ fn fast<W: WordSink>(
     let mut i = pos;
     let mut token = |tokens: &mut Vec<Token>, kind: TokenKind, start: usize, end: usize| {
         *kinds |= 1 << kind as u32;
-        tokens.push(Token {
-            kind,
-            start: start as u32,
-            end: end as u32,
-        });
+        if TOKENS {
+            tokens.push(Token {
+                kind,
+                start: start as u32,
+                end: end as u32,
+            });
+        }
     };
     while i < n {
         let b = src[i];
@@ -582,7 +586,8 @@ fn fast<W: WordSink>(
                     return Err(start);
                 }
                 token(tokens, TokenKind::Word, start, i);
-                words.word(tokens.len() - 1, b, Some(num));
+                let tok = if TOKENS { tokens.len() - 1 } else { usize::MAX };
+                words.word(tok, b, Some(num));
             }
             _ => return Err(start),
         }
@@ -615,7 +620,7 @@ pub(crate) fn lex_line_words<W: WordSink>(
     words: &mut W,
 ) -> (usize, Kinds) {
     let mut kinds = 0;
-    let at = match fast(src, pos, opts, tokens, words, &mut kinds) {
+    let at = match fast::<W, true>(src, pos, opts, tokens, words, &mut kinds) {
         Ok(next) => return (next, Kinds(kinds)),
         Err(at) => at,
     };
@@ -633,6 +638,26 @@ pub(crate) fn lex_line_words<W: WordSink>(
     lx.run(at, at_block_start);
     let next = lx.line_end_token();
     (next, Kinds(lx.kinds))
+}
+
+/// The usual block at `pos` (address words with literal numbers, spaces, comments, the
+/// line end: what [`lex_line_words`] reads in its one-pass fast path) without storing
+/// its tokens, for a reader that needs none: its words go to `words` with the token
+/// index `usize::MAX`. `Some` (the next block's offset and the block's kinds) when the
+/// block was read whole; `None` when it is anything else, for the caller to lex again
+/// with [`lex_line_words`] (after clearing `words`).
+#[inline]
+pub(crate) fn lex_plain_words<W: WordSink>(
+    src: &[u8],
+    pos: usize,
+    opts: &LexOptions,
+    words: &mut W,
+) -> Option<(usize, Kinds)> {
+    let mut kinds = 0;
+    let mut none = Vec::new();
+    fast::<W, false>(src, pos, opts, &mut none, words, &mut kinds)
+        .ok()
+        .map(|next| (next, Kinds(kinds)))
 }
 
 #[cfg(test)]
@@ -672,16 +697,36 @@ mod tests {
         (tokens, diags, words, kinds)
     }
 
-    /// Every block of `src` as the interpreter lexes it (fast path first).
-    fn fused(src: &[u8], opts: &LexOptions) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>) {
+    /// Every block of `src` as the interpreter lexes it (fast path first). Where the
+    /// block can be read without its tokens ([`lex_plain_words`]), that reading must
+    /// give the same next offset, kinds and words (but the token indices); returns how
+    /// many blocks were so read, last.
+    fn fused(
+        src: &[u8],
+        opts: &LexOptions,
+    ) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>, usize) {
         let (mut tokens, mut diags, mut words, mut kinds) = (vec![], vec![], vec![], vec![]);
         let mut pos = 0;
+        let mut plain = 0;
         while pos < src.len() {
+            let from = words.len();
             let (next, k) = lex_line_words(src, pos, opts, &mut tokens, &mut diags, &mut words);
+            let mut alone: Words = vec![];
+            if let Some((n, pk)) = lex_plain_words(src, pos, opts, &mut alone) {
+                plain += 1;
+                assert_eq!((n, pk), (next, k), "{:?}", String::from_utf8_lossy(src));
+                assert_eq!(alone.len(), words.len() - from);
+                for (a, w) in alone.iter().zip(&words[from..]) {
+                    assert!(
+                        a.0 == usize::MAX && a.1 == w.1 && a.2 == w.2,
+                        "{a:?} vs {w:?}"
+                    );
+                }
+            }
             kinds.push(k.0);
             pos = next;
         }
-        (tokens, diags, words, kinds)
+        (tokens, diags, words, kinds, plain)
     }
 
     /// The one-pass path for the usual block makes exactly the tokens, words, values,
@@ -750,6 +795,7 @@ mod tests {
             state ^= state << 17;
             state
         };
+        let mut plain_blocks = 0;
         for case in 0..40_000 {
             let len = (next() % 24) as usize;
             let src: Vec<u8> = (0..len)
@@ -761,7 +807,8 @@ mod tests {
                 .collect();
             let opts = &options[case % options.len()];
             let (gt, gd, gw, gk) = general(&src, opts);
-            let (ft, fd, fw, fk) = fused(&src, opts);
+            let (ft, fd, fw, fk, plain) = fused(&src, opts);
+            plain_blocks += plain;
             let shown = String::from_utf8_lossy(&src);
             assert_eq!(ft, gt, "tokens of {shown:?} with {opts:?}");
             assert_eq!(fk, gk, "kinds of {shown:?} with {opts:?}");
@@ -784,5 +831,7 @@ mod tests {
             let gd: Vec<_> = gd.iter().map(|d| format!("{d:?}")).collect();
             assert_eq!(fd, gd, "diagnostics of {shown:?} with {opts:?}");
         }
+        // The token-less reading is worth comparing only if it read many blocks.
+        assert!(plain_blocks > 10_000, "{plain_blocks}");
     }
 }

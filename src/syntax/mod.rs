@@ -14,7 +14,7 @@ mod number;
 pub use diagnostic::{Diagnostic, Severity};
 pub(crate) use lexer::lex_line;
 pub use lexer::LexOptions;
-pub(crate) use lexer::{lex_line_words, Kinds, WordSink};
+pub(crate) use lexer::{lex_line_words, lex_plain_words, Kinds, WordSink};
 pub use number::{number_at, Number};
 
 use std::ops::Range;

@@ -104,8 +104,9 @@ pub(super) fn scan_number(
 /// A number without spaces inside (`-12.345`, `.5`, `7.`) from `start`, before `end`:
 /// its digit runs read by [`digit_run`]. `None` when there is no digit,
 /// more than 60, or (with `spaces_inside`) spaces that more of the number follows: the
-/// caller reads those byte by byte ([`scan_spaced_number`]).
-#[inline]
+/// caller reads those byte by byte ([`scan_spaced_number`]). Always inlined: a call per
+/// number costs more than its body in the lexer's fast paths.
+#[inline(always)]
 pub(super) fn scan_plain(
     src: &[u8],
     start: usize,
