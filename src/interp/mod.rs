@@ -13,7 +13,9 @@ mod state;
 mod words;
 
 use crate::dialect::{code_name, Code, CodeName, Dialect};
-use crate::syntax::{lex_line_words, Diagnostic, Kinds, Number, Token, TokenKind, WordSink};
+use crate::syntax::{
+    lex_line_words, lex_plain_words, Diagnostic, Kinds, Number, Token, TokenKind, WordSink,
+};
 use crate::units::Units;
 use serde::Serialize;
 use state::Interp;
@@ -107,16 +109,62 @@ pub struct Word {
     pub num: Option<Number>,
 }
 
+/// The words of a block as the lexer hands them over, and what
+/// [`Interp::coordinates_only`] asks of them, noted on the way in: so the usual block's
+/// words are not walked again to find it is coordinates alone.
+#[derive(Default)]
+struct WordBuf {
+    list: Vec<Word>,
+    /// Every word so far is a literal number on X, Y, Z or R written with a point (or
+    /// zero), or on N (a block number). Whether the dialect takes those letters as they
+    /// stand is the interpreter's question ([`Interp::plain_letters`]).
+    plain: bool,
+    /// One more than the index of the last X, Y, Z and R word (0: none).
+    at: [u32; 4],
+}
+
+impl WordBuf {
+    /// Empty, for the next block.
+    #[inline]
+    fn clear(&mut self) {
+        self.list.clear();
+        self.plain = true;
+        self.at = [0; 4];
+    }
+
+    /// Word `k` of [`WordBuf::at`], as a word index.
+    #[inline]
+    fn at(&self, k: usize) -> Option<usize> {
+        let v = self.at[k];
+        (v != 0).then(|| v as usize - 1)
+    }
+}
+
 /// The lexer hands each word of a block straight to the block's word buffer.
-impl WordSink for Vec<Word> {
+impl WordSink for WordBuf {
     const VALUES: bool = true;
     #[inline]
     fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
-        self.push(Word {
-            letter: letter.to_ascii_uppercase(),
-            tok,
-            num,
-        });
+        let letter = letter.to_ascii_uppercase();
+        let slot = match letter {
+            b'X' => 0,
+            b'Y' => 1,
+            b'Z' => 2,
+            b'R' => 3,
+            b'N' => 4,
+            _ => 5,
+        };
+        match num {
+            // Zero is zero in any increment; another whole number is the dialect's
+            // question (least increments).
+            Some(n) if slot < 4 && (n.has_point() || n.value == 0.0) => {
+                // Blocks have fewer than 2^32 words: the source is below 4 GB.
+                self.at[slot] = self.list.len() as u32 + 1;
+            }
+            Some(_) if slot == 4 => {}
+            _ => self.plain = false,
+        }
+        self.list.push(Word { letter, tok, num });
     }
 }
 
@@ -233,6 +281,12 @@ pub struct Closure {
 
 /// Sees every block the interpreter executes.
 pub trait Observer {
+    /// Whether the observer reads [`BlockView::tokens`] (and [`Word::tok`]). One that
+    /// does not (a checker that needs only the [`Outcome`]) lets the interpreter skip
+    /// storing the tokens of the usual block (literal coordinates alone): that block's
+    /// view then has no tokens, and its words the token index `usize::MAX`.
+    const TOKENS: bool = true;
+
     /// Called once per block, in program order, until the program ends.
     fn block(&mut self, view: &BlockView<'_>);
 }
@@ -330,9 +384,16 @@ struct Block<'a> {
 }
 
 impl Block<'_> {
-    /// The byte range of word `wi`.
+    /// The byte range of word `wi`. A block lexed without its tokens
+    /// ([`Observer::TOKENS`]) holds only words whose number follows the letter, so the
+    /// word is the letter and its number.
     fn word_range(&self, wi: usize) -> Range<usize> {
-        self.tokens[self.words[wi].tok].range()
+        let w = &self.words[wi];
+        match (self.tokens.get(w.tok), w.num) {
+            (Some(t), _) => t.range(),
+            (None, Some(n)) => n.range().start - 1..n.range().end,
+            (None, None) => self.first.clone(),
+        }
     }
 
     /// The literal value of word `wi`, if there is one.
@@ -347,7 +408,7 @@ struct Buffers {
     tokens: Vec<Token>,
     lex_diags: Vec<Diagnostic>,
     /// The block's words, as the lexer found them (then checked).
-    words: Vec<Word>,
+    words: WordBuf,
     /// The kinds of the block's tokens.
     kinds: Kinds,
     holes: Vec<DrillPoint>,
@@ -355,21 +416,47 @@ struct Buffers {
 
 /// Walks the whole program, showing each block to `obs`. Never panics on any input.
 pub fn run(src: &[u8], dialect: &Dialect, obs: &mut impl Observer) -> Outcome {
-    run_with(src, dialect, obs, true)
+    run_with(src, dialect, obs, Ways::FAST)
 }
 
-/// [`run`]; `sort_fast` false sorts every block's words the general way (for the test
-/// that compares the two).
-fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, sort_fast: bool) -> Outcome {
+/// Which shortcuts a run takes: all of them, but in the test that compares each with the
+/// general way.
+#[derive(Clone, Copy)]
+struct Ways {
+    /// Blocks of coordinates alone are sorted by `coordinates_only`.
+    coordinates: bool,
+    /// `coordinates_only` takes the word buffer's notes, and `check_cycle_words` is
+    /// skipped for such a block, where the dialect allows (else each word is asked).
+    notes: bool,
+}
+
+impl Ways {
+    const FAST: Ways = Ways {
+        coordinates: true,
+        notes: true,
+    };
+}
+
+/// [`run`], taking the shortcuts `ways` allows.
+fn run_with<O: Observer>(src: &[u8], dialect: &Dialect, obs: &mut O, ways: Ways) -> Outcome {
     let mut it = Interp::new(dialect);
-    it.sort_fast = sort_fast;
+    it.sort_fast = ways.coordinates;
+    it.plain_letters &= ways.notes;
+    it.plain_cycle_words &= ways.notes;
     let mut buf = Buffers {
         tokens: Vec::with_capacity(32),
-        words: Vec::with_capacity(16),
+        words: WordBuf {
+            list: Vec::with_capacity(16),
+            ..WordBuf::default()
+        },
         holes: Vec::with_capacity(4),
         lex_diags: Vec::new(),
         kinds: Kinds::default(),
     };
+    // An observer that reads no tokens gets none for the blocks of literal coordinates
+    // alone that need none either: such a block (the buffer's notes say so) passes every
+    // check the words could fail, where the dialect takes those letters as they stand.
+    let tokenless = !O::TOKENS && it.sort_fast && it.plain_letters && it.plain_cycle_words;
     let mut pos = 0;
     let mut line = 0u32;
     let mut outcome = Outcome::default();
@@ -379,21 +466,34 @@ fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, sort_fast: b
         buf.lex_diags.clear();
         buf.words.clear();
         let start = pos;
-        (pos, buf.kinds) = lex_line_words(
-            src,
-            pos,
-            &dialect.lex,
-            &mut buf.tokens,
-            &mut buf.lex_diags,
-            &mut buf.words,
-        );
+        let plain = if tokenless {
+            lex_plain_words(src, pos, &dialect.lex, &mut buf.words).filter(|_| buf.words.plain)
+        } else {
+            None
+        };
+        (pos, buf.kinds) = match plain {
+            Some(lexed) => lexed,
+            None => {
+                if tokenless {
+                    buf.words.clear();
+                }
+                lex_line_words(
+                    src,
+                    pos,
+                    &dialect.lex,
+                    &mut buf.tokens,
+                    &mut buf.lex_diags,
+                    &mut buf.words,
+                )
+            }
+        };
         outcome.blocks += 1;
         if it.ended {
             continue;
         }
         it.diags.append(&mut buf.lex_diags);
         buf.holes.clear();
-        it.block(src, start, line, &mut buf, obs);
+        it.block(src, start..pos, line, &mut buf, obs);
         if it.ended && outcome.ended_at.is_none() {
             outcome.ended_at = Some(pos);
             it.finish_hole(src, pos, line, obs);
@@ -428,62 +528,79 @@ fn run_with(src: &[u8], dialect: &Dialect, obs: &mut impl Observer, sort_fast: b
 }
 
 impl Interp<'_> {
-    /// Interprets one lexed block (in `buf`) and shows it to `obs`.
+    /// Interprets one lexed block (in `buf`) and shows it to `obs`. Inlined into the
+    /// loop of [`run_with`], its only caller (measured 5 % faster on the 1,000,000-hole
+    /// program: no call, and the buffers stay where the loop keeps them).
+    #[inline(always)]
+    /// `range`: the block's bytes, line end included.
     fn block(
         &mut self,
         src: &[u8],
-        start: usize,
+        range: Range<usize>,
         line: u32,
         buf: &mut Buffers,
         obs: &mut impl Observer,
     ) {
+        let start = range.start;
         let tokens = &buf.tokens[..];
         if !buf.kinds.significant() {
             return;
         }
-        let significant = tokens.iter().position(|t| {
-            !matches!(
-                t.kind,
-                TokenKind::Space | TokenKind::Newline | TokenKind::Comment
-            )
-        });
-        let Some(first) = significant else {
-            return;
-        };
-        if tokens[first].kind == TokenKind::Percent {
-            self.percent(src, tokens[first].range());
-            return;
-        }
-        let block_delete = tokens[first].kind == TokenKind::BlockDelete;
-        // The usual block (coordinates alone) is sorted without the general checks.
-        let bw = match self.coordinates_only(buf.kinds, &buf.words) {
-            Some(bw) => bw,
-            None => {
-                let assignment = buf.kinds.has(TokenKind::Assign);
-                // The lexer put each word with its value in `buf.words` already.
-                let calls = self.gather(src, tokens, buf.kinds, &buf.words, assignment);
-                if assignment {
-                    // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric
-                    // words that would use it are refused where they stand.
-                    return;
-                }
-                self.sort_words(src, tokens, &mut buf.words, calls)
+        let (first, block_delete) = if tokens.is_empty() {
+            // Lexed without its tokens (see `run_with`): literal coordinates alone, each
+            // number right after its letter. Block-wide messages point at the first word.
+            let Some(n) = buf.words.list.first().and_then(|w| w.num) else {
+                return;
+            };
+            (n.range().start - 1..n.range().end, false)
+        } else {
+            let significant = tokens.iter().position(|t| {
+                !matches!(
+                    t.kind,
+                    TokenKind::Space | TokenKind::Newline | TokenKind::Comment
+                )
+            });
+            let Some(first) = significant else {
+                return;
+            };
+            if tokens[first].kind == TokenKind::Percent {
+                self.percent(src, tokens[first].range());
+                return;
             }
+            (
+                tokens[first].range(),
+                tokens[first].kind == TokenKind::BlockDelete,
+            )
         };
+        // The usual block (coordinates alone) is sorted without the general checks.
+        let mut bw = BlockWords::default();
+        let plain = self.coordinates_only(buf.kinds, &buf.words, &mut bw);
+        if !plain {
+            let assignment = buf.kinds.has(TokenKind::Assign);
+            // The lexer put each word with its value in `buf.words` already.
+            let calls = self.gather(src, tokens, buf.kinds, &buf.words.list, assignment);
+            if assignment {
+                // `#1=5`, `R1=3`: a parameter assignment moves nothing. Parametric
+                // words that would use it are refused where they stand.
+                return;
+            }
+            bw = self.sort_words(src, tokens, &mut buf.words.list, calls);
+        }
         let b = Block {
             src,
             start,
             line,
             tokens,
-            words: &buf.words,
-            first: tokens[first].range(),
-            range: start..tokens.last().map_or(start, |t| t.end as usize),
+            words: &buf.words.list,
+            first,
+            range: start..tokens.last().map_or(range.end, |t| t.end as usize),
         };
         let holes = &mut buf.holes;
 
         let eff = bw.new_motion.unwrap_or(self.st.motion);
         let cycle_runs = matches!(eff, Motion::Cycle(_)) && (bw.has_cycle_code() || bw.has_axis());
-        if cycle_runs {
+        // Coordinates alone pass where the dialect's cycle blocks take all their letters.
+        if cycle_runs && !(plain && self.plain_cycle_words) {
             self.check_cycle_words(&b);
         }
         let closes = self.leave_hole(&b, &bw, cycle_runs, eff, holes);

@@ -3,7 +3,7 @@
 //! value that the motion, cycle and call parts read.
 
 use super::state::Interp;
-use super::{Lossy, Motion, Word};
+use super::{Lossy, Motion, Word, WordBuf};
 use crate::dialect::{code_of, Code, IntegerCoordinates};
 use crate::syntax::{Kinds, Number, Token, TokenKind};
 use crate::units::Units;
@@ -48,11 +48,13 @@ pub(super) struct BlockWords {
 
 impl BlockWords {
     /// A canned-cycle code stands in the block.
+    #[inline]
     pub(super) fn has_cycle_code(&self) -> bool {
         self.cycle_word.is_some()
     }
 
     /// Any of X, Y, Z moves.
+    #[inline]
     pub(super) fn has_axis(&self) -> bool {
         self.axis.iter().any(|a| a.is_some())
     }
@@ -192,10 +194,19 @@ impl Interp<'_> {
 
     /// The words of a block of literal coordinates alone (`X12.5 Y-3.`, `N20 Z-5.`: the
     /// letters X, Y, Z and R, each a number that [`Interp::sort_words`] takes as it
-    /// stands, and block numbers), sorted as `sort_words` sorts them, without its checks, which such a
-    /// block passes; `None` for any other block, which goes the general way. `kinds`: the
+    /// stands, and block numbers), sorted into `bw` (a default [`BlockWords`]) as
+    /// `sort_words` sorts them, without its checks, which such a block passes; `false`
+    /// (and `bw` untouched) for any other block, which goes the general way. `kinds`: the
     /// kinds of the block's tokens (only words, spaces, comments and the line end here).
-    pub(super) fn coordinates_only(&mut self, kinds: Kinds, words: &[Word]) -> Option<BlockWords> {
+    /// Where the dialect takes all five letters as they stand, the buffer's own notes
+    /// answer; else each word is asked.
+    #[inline]
+    pub(super) fn coordinates_only(
+        &mut self,
+        kinds: Kinds,
+        words: &WordBuf,
+        bw: &mut BlockWords,
+    ) -> bool {
         const NOT_PLAIN: Kinds = Kinds::of(&[
             TokenKind::Percent,
             TokenKind::BlockDelete,
@@ -209,46 +220,57 @@ impl Interp<'_> {
             TokenKind::OWord,
             TokenKind::Error,
         ]);
-        if kinds.any(NOT_PLAIN) || words.is_empty() {
-            return None;
+        if kinds.any(NOT_PLAIN) || words.list.is_empty() || !self.sort_fast {
+            return false;
         }
+        let axis = if self.plain_letters {
+            if !words.plain {
+                return false;
+            }
+            [words.at(0), words.at(1), words.at(2), words.at(3)]
+        } else {
+            match self.coordinate_words(&words.list) {
+                Some(at) => at,
+                None => return false,
+            }
+        };
+        self.seen_content = true;
+        // Both from the registers: copying `bw.axis` back out of memory right after
+        // writing it stalled the load.
+        bw.axis = [axis[0], axis[1], axis[2]];
+        bw.tap_axis = [axis[0], axis[1], axis[2]];
+        bw.r_word = axis[3];
+        true
+    }
+
+    /// [`Interp::coordinates_only`] word by word, for a dialect that does not take all
+    /// of X, Y, Z, R and N as they stand: the last X, Y, Z and R word, or `None`.
+    fn coordinate_words(&self, words: &[Word]) -> Option<[Option<usize>; 4]> {
         let d = self.d;
-        if !self.sort_fast {
-            return None;
-        }
         // X, Y, Z and R (the last of each letter, as the general way takes it).
-        let mut at: [Option<usize>; 4] = [None; 4];
+        let (mut x, mut y, mut z, mut r) = (None, None, None, None);
         for (wi, w) in words.iter().enumerate() {
-            let slot = match w.letter {
-                b'X' => Some(0),
-                b'Y' => Some(1),
-                b'Z' => Some(2),
-                b'R' => Some(3),
-                // A block number means nothing to the interpreter.
-                b'N' => None,
-                _ => return None,
-            };
             let n = w.num?;
             // A whole number without a point is the dialect's question (least
             // increments); the repeat word and unknown letters are checked there too.
             if !d.letters[w.letter as usize] || d.repeat_word == Some(w.letter) {
                 return None;
             }
-            if let Some(k) = slot {
-                if !n.has_point() && n.value != 0.0 {
-                    return None;
-                }
-                at[k] = Some(wi);
+            let slot = match w.letter {
+                b'X' => &mut x,
+                b'Y' => &mut y,
+                b'Z' => &mut z,
+                b'R' => &mut r,
+                // A block number means nothing to the interpreter.
+                b'N' => continue,
+                _ => return None,
+            };
+            if !n.has_point() && n.value != 0.0 {
+                return None;
             }
+            *slot = Some(wi);
         }
-        self.seen_content = true;
-        let axis = [at[0], at[1], at[2]];
-        Some(BlockWords {
-            axis,
-            tap_axis: axis,
-            r_word: at[3],
-            ..BlockWords::default()
-        })
+        Some([x, y, z, r])
     }
 
     /// Checks each word against the dialect and sorts out the G and M codes. Modal

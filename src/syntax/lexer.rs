@@ -1,7 +1,7 @@
 //! The line lexer. One call lexes one block (up to and including its line end), so the
 //! interpreter can stream a million-line program through a reusable token buffer.
 
-use super::number::{is_space, number_at, scan_number};
+use super::number::{is_space, number_at, scan_number, scan_plain};
 use super::{Diagnostic, Number, Token, TokenKind};
 
 /// The lexical choices that differ between controllers (set by the dialect).
@@ -481,73 +481,6 @@ impl<W: WordSink> Lexer<'_, '_, W> {
         self.words.word(self.tokens.len() - 1, letter, n);
     }
 
-    /// The usual shape of a block in one pass, without first finding its line end:
-    /// address words with literal numbers (`X12.5`), spaces, `( )` and `;` comments and
-    /// the line end, pushed as the general lexer pushes them. At the first byte that
-    /// could mean anything else (another token, an error, a number with spaces inside,
-    /// a value after a space) it stops at that token's start: `Err(i)` with `i` where
-    /// the general lexer goes on (the tokens before it are the ones it would have made,
-    /// for it looks at nothing before a token but whether one stood there). `Ok(next)`
-    /// when the block is done, `next` being the offset of the next block.
-    #[inline]
-    fn fast(&mut self, pos: usize) -> Result<usize, usize> {
-        let src = self.src;
-        let n = src.len();
-        let mut i = pos;
-        while i < n {
-            let b = src[i];
-            let start = i;
-            match b {
-                b' ' | b'\t' => {
-                    i = run_end(src, i, n, is_space);
-                    self.push(TokenKind::Space, start, i);
-                }
-                b'\n' | b'\r' => {
-                    self.end = i;
-                    return Ok(self.line_end_token());
-                }
-                b'(' if self.opts.paren_comments => {
-                    match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
-                        Some(k) if src[i + k] == b')' => {
-                            i += k + 1;
-                            self.push(TokenKind::Comment, start, i);
-                        }
-                        _ => return Err(start),
-                    }
-                }
-                b';' if self.opts.semicolon_comments => {
-                    i = line_end(src, i);
-                    self.push(TokenKind::Comment, start, i);
-                }
-                _ if b.is_ascii_alphabetic() => {
-                    // One letter and a number right after it; `o` words and letters
-                    // followed by anything else go the general way.
-                    let Some(&v) = src.get(i + 1) else {
-                        return Err(start);
-                    };
-                    if !(v.is_ascii_digit() || v == b'.' || v == b'+' || v == b'-')
-                        || (self.opts.o_words && (b == b'o' || b == b'O'))
-                    {
-                        return Err(start);
-                    }
-                    let Some(num) =
-                        scan_number(src, i + 1, n, self.opts.spaces_in_words, W::VALUES)
-                    else {
-                        return Err(start);
-                    };
-                    i = num.end as usize;
-                    if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
-                        return Err(start);
-                    }
-                    self.push(TokenKind::Word, start, i);
-                    self.hand_over(b, Some(num));
-                }
-                _ => return Err(start),
-            }
-        }
-        Ok(n)
-    }
-
     fn malformed_end(&self, mut i: usize) -> usize {
         while i < self.end && (self.src[i] == b'.' || self.src[i].is_ascii_digit()) {
             i += 1;
@@ -570,6 +503,96 @@ fn describe_byte(b: u8) -> String {
     } else {
         format!("byte 0x{b:02x}")
     }
+}
+
+/// The usual shape of a block in one pass, without first finding its line end:
+/// address words with literal numbers (`X12.5`), spaces, `( )` and `;` comments and the
+/// line end, pushed as the general lexer pushes them, the kinds of the tokens going to
+/// `kinds`. At the first byte that could mean anything else (another token, an error, a
+/// number with spaces inside, a value after a space) it stops at that token's start:
+/// `Err(i)` with `i` where the general lexer goes on (the tokens before it are the ones
+/// it would have made, for it looks at nothing before a token but whether one stood
+/// there). `Ok(next)` when the block is done, `next` being the offset of the next block.
+/// A function of its own, not a [`Lexer`] method: the usual block builds no lexer, and
+/// the buffers and kinds stay in registers (the kinds, updated in memory by byte-wide
+/// writes, stalled the word-wide load after them).
+/// With `TOKENS` false no token is stored (the kinds are still gathered), and each word
+/// goes to the sink with the token index `usize::MAX` ([`lex_plain_words`]).
+#[inline]
+fn fast<W: WordSink, const TOKENS: bool>(
+    src: &[u8],
+    pos: usize,
+    opts: &LexOptions,
+    tokens: &mut Vec<Token>,
+    words: &mut W,
+    kinds: &mut u32,
+) -> Result<usize, usize> {
+    let n = src.len();
+    let mut i = pos;
+    let mut token = |tokens: &mut Vec<Token>, kind: TokenKind, start: usize, end: usize| {
+        *kinds |= 1 << kind as u32;
+        if TOKENS {
+            tokens.push(Token {
+                kind,
+                start: start as u32,
+                end: end as u32,
+            });
+        }
+    };
+    while i < n {
+        let b = src[i];
+        let start = i;
+        match b {
+            b' ' | b'\t' => {
+                // Mostly one space between words.
+                i += 1;
+                if i < n && is_space(src[i]) {
+                    i = run_end(src, i, n, is_space);
+                }
+                token(tokens, TokenKind::Space, start, i);
+            }
+            b'\n' | b'\r' => {
+                let nl = if b == b'\r' && src.get(i + 1) == Some(&b'\n') {
+                    2
+                } else {
+                    1
+                };
+                token(tokens, TokenKind::Newline, i, i + nl);
+                return Ok(i + nl);
+            }
+            b'(' if opts.paren_comments => match memchr::memchr3(b')', b'\n', b'\r', &src[i..]) {
+                Some(k) if src[i + k] == b')' => {
+                    i += k + 1;
+                    token(tokens, TokenKind::Comment, start, i);
+                }
+                _ => return Err(start),
+            },
+            b';' if opts.semicolon_comments => {
+                i = line_end(src, i);
+                token(tokens, TokenKind::Comment, start, i);
+            }
+            _ if b.is_ascii_alphabetic() => {
+                // One letter and a number right after it; `o` words and letters followed
+                // by anything else (no digit right after the letter, or a number with
+                // spaces inside) go the general way.
+                if opts.o_words && (b == b'o' || b == b'O') {
+                    return Err(start);
+                }
+                let Some(num) = scan_plain(src, i + 1, n, opts.spaces_in_words, W::VALUES) else {
+                    return Err(start);
+                };
+                i = num.end as usize;
+                if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
+                    return Err(start);
+                }
+                token(tokens, TokenKind::Word, start, i);
+                let tok = if TOKENS { tokens.len() - 1 } else { usize::MAX };
+                words.word(tok, b, Some(num));
+            }
+            _ => return Err(start),
+        }
+    }
+    Ok(n)
 }
 
 /// Lexes the block starting at `pos` up to and including its line end, appending tokens
@@ -596,25 +619,45 @@ pub(crate) fn lex_line_words<W: WordSink>(
     diags: &mut Vec<Diagnostic>,
     words: &mut W,
 ) -> (usize, Kinds) {
+    let mut kinds = 0;
+    let at = match fast::<W, true>(src, pos, opts, tokens, words, &mut kinds) {
+        Ok(next) => return (next, Kinds(kinds)),
+        Err(at) => at,
+    };
     let mut lx = Lexer {
         src,
-        end: src.len(),
+        end: line_end(src, at),
         opts,
         tokens,
         diags,
         words,
-        kinds: 0,
+        kinds,
     };
-    let at = match lx.fast(pos) {
-        Ok(next) => return (next, Kinds(lx.kinds)),
-        Err(at) => at,
-    };
-    lx.end = line_end(src, at);
     // The block's tokens so far are spaces, or there are none.
     let at_block_start = lx.kinds & !(1 << TokenKind::Space as u32) == 0;
     lx.run(at, at_block_start);
     let next = lx.line_end_token();
     (next, Kinds(lx.kinds))
+}
+
+/// The usual block at `pos` (address words with literal numbers, spaces, comments, the
+/// line end: what [`lex_line_words`] reads in its one-pass fast path) without storing
+/// its tokens, for a reader that needs none: its words go to `words` with the token
+/// index `usize::MAX`. `Some` (the next block's offset and the block's kinds) when the
+/// block was read whole; `None` when it is anything else, for the caller to lex again
+/// with [`lex_line_words`] (after clearing `words`).
+#[inline]
+pub(crate) fn lex_plain_words<W: WordSink>(
+    src: &[u8],
+    pos: usize,
+    opts: &LexOptions,
+    words: &mut W,
+) -> Option<(usize, Kinds)> {
+    let mut kinds = 0;
+    let mut none = Vec::new();
+    fast::<W, false>(src, pos, opts, &mut none, words, &mut kinds)
+        .ok()
+        .map(|next| (next, Kinds(kinds)))
 }
 
 #[cfg(test)]
@@ -654,16 +697,36 @@ mod tests {
         (tokens, diags, words, kinds)
     }
 
-    /// Every block of `src` as the interpreter lexes it (fast path first).
-    fn fused(src: &[u8], opts: &LexOptions) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>) {
+    /// Every block of `src` as the interpreter lexes it (fast path first). Where the
+    /// block can be read without its tokens ([`lex_plain_words`]), that reading must
+    /// give the same next offset, kinds and words (but the token indices); returns how
+    /// many blocks were so read, last.
+    fn fused(
+        src: &[u8],
+        opts: &LexOptions,
+    ) -> (Vec<Token>, Vec<Diagnostic>, Words, Vec<u32>, usize) {
         let (mut tokens, mut diags, mut words, mut kinds) = (vec![], vec![], vec![], vec![]);
         let mut pos = 0;
+        let mut plain = 0;
         while pos < src.len() {
+            let from = words.len();
             let (next, k) = lex_line_words(src, pos, opts, &mut tokens, &mut diags, &mut words);
+            let mut alone: Words = vec![];
+            if let Some((n, pk)) = lex_plain_words(src, pos, opts, &mut alone) {
+                plain += 1;
+                assert_eq!((n, pk), (next, k), "{:?}", String::from_utf8_lossy(src));
+                assert_eq!(alone.len(), words.len() - from);
+                for (a, w) in alone.iter().zip(&words[from..]) {
+                    assert!(
+                        a.0 == usize::MAX && a.1 == w.1 && a.2 == w.2,
+                        "{a:?} vs {w:?}"
+                    );
+                }
+            }
             kinds.push(k.0);
             pos = next;
         }
-        (tokens, diags, words, kinds)
+        (tokens, diags, words, kinds, plain)
     }
 
     /// The one-pass path for the usual block makes exactly the tokens, words, values,
@@ -732,6 +795,7 @@ mod tests {
             state ^= state << 17;
             state
         };
+        let mut plain_blocks = 0;
         for case in 0..40_000 {
             let len = (next() % 24) as usize;
             let src: Vec<u8> = (0..len)
@@ -743,7 +807,8 @@ mod tests {
                 .collect();
             let opts = &options[case % options.len()];
             let (gt, gd, gw, gk) = general(&src, opts);
-            let (ft, fd, fw, fk) = fused(&src, opts);
+            let (ft, fd, fw, fk, plain) = fused(&src, opts);
+            plain_blocks += plain;
             let shown = String::from_utf8_lossy(&src);
             assert_eq!(ft, gt, "tokens of {shown:?} with {opts:?}");
             assert_eq!(fk, gk, "kinds of {shown:?} with {opts:?}");
@@ -766,5 +831,7 @@ mod tests {
             let gd: Vec<_> = gd.iter().map(|d| format!("{d:?}")).collect();
             assert_eq!(fd, gd, "diagnostics of {shown:?} with {opts:?}");
         }
+        // The token-less reading is worth comparing only if it read many blocks.
+        assert!(plain_blocks > 10_000, "{plain_blocks}");
     }
 }
