@@ -274,8 +274,11 @@ impl FrontEnd for WordAddress<'_> {
     }
 
     fn walk_holes(&self, src: &[u8], each: &mut dyn FnMut(&DrillPoint)) -> Vec<Diagnostic> {
+        // The read-back needs the holes and the diagnostics alone: no tokens, so the
+        // usual block (literal coordinates) is read by the interpreter's token-less path.
         struct Each<'a>(&'a mut dyn FnMut(&DrillPoint));
         impl crate::interp::Observer for Each<'_> {
+            const TOKENS: bool = false;
             fn block(&mut self, view: &crate::interp::BlockView<'_>) {
                 view.holes.iter().for_each(&mut *self.0);
             }

@@ -202,3 +202,44 @@ fn verify_refuses_an_output_that_does_not_drill_the_corrected_holes() {
         assert!(why.contains("Y is"), "{why}");
     }
 }
+
+/// The read-back walks the corrected program with an observer that reads no tokens (the
+/// interpreter's token-less path for blocks of literal coordinates): it must find the
+/// holes and the diagnostics the interpreter's hole list finds with every token, on every
+/// word-address program, every refused fixture and every corrected sample.
+#[test]
+fn the_read_back_walk_finds_what_the_hole_list_finds() {
+    use holecomp::correct::{FrontEnd, WordAddress};
+    let same = |name: &str, src: &[u8], d: &Dialect| {
+        let (want, want_diags) = holecomp::interp::holes(src, d);
+        let mut got = Vec::new();
+        let diags = WordAddress(d).walk_holes(src, &mut |h| got.push(h.clone()));
+        assert_eq!(got, want, "{name}: the holes differ");
+        assert_eq!(
+            format!("{diags:?}"),
+            format!("{:?}", want_diags.diagnostics),
+            "{name}: the diagnostics differ"
+        );
+        want.len()
+    };
+    let mut holes = 0;
+    for p in crate::common::all_programs() {
+        let d = p.dialect();
+        if holecomp::heidenhain::is_klartext(&d) {
+            continue;
+        }
+        holes += same(&p.name, &p.src(), &d);
+    }
+    for e in crate::common::err_fixtures() {
+        let d = crate::common::dialect_of(&e.path);
+        if holecomp::heidenhain::is_klartext(&d) {
+            continue;
+        }
+        same(&e.file, &std::fs::read(&e.path).unwrap(), &d);
+    }
+    for j in jobs() {
+        let good = correct(&j.src, &j.d, &j.side, &j.models, false).unwrap();
+        holes += same(&format!("{} corrected", j.name), &good.output, &j.d);
+    }
+    assert!(holes > 100, "only {holes} holes compared");
+}
