@@ -246,6 +246,12 @@ pub(crate) fn fixed(v: f64, d: usize) -> String {
 /// the exact value (through the rewriter's one fixed-point formatter,
 /// [`crate::rewrite::format::push_fixed`]), and no negative zero.
 pub(crate) fn push_fixed(out: &mut String, v: f64, d: usize) {
+    use crate::rewrite::format;
+    let mut buf = [0u8; format::TEXT_MAX];
+    if let Some(len) = format::write_fixed(&mut buf, v, d) {
+        format::push_ascii(out, &buf[..len]);
+        return;
+    }
     let at = out.len();
     if v < 0.0 {
         out.push('-');

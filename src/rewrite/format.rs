@@ -43,9 +43,41 @@ pub fn format_number(value: f64, style: Style, min_decimals: usize) -> String {
 /// ([`value_of`] of it), computed without parsing the text again.
 pub(crate) fn push_number(out: &mut String, value: f64, style: Style, min_decimals: usize) -> f64 {
     let decimals = style.frac_digits.max(min_decimals);
-    let sign_at = out.len();
-    let start = sign_at;
-    let digits = push_fixed(out, value.abs(), decimals);
+    if let Some(n) = fixed_digits(value, decimals) {
+        let negative = value < 0.0 && n != 0;
+        let layout = Layout {
+            sign: if negative {
+                Some(b'-')
+            } else if style.plus {
+                Some(b'+')
+            } else {
+                None
+            },
+            pad: style.pad,
+            bare_point: style.bare_point,
+            point: true,
+        };
+        let mut buf = [0u8; TEXT_MAX];
+        if let Some(len) = layout.write(&mut buf, n, decimals) {
+            let at = out.len();
+            push_ascii(out, &buf[..len]);
+            return match exact_value(n, decimals) {
+                Some(v) if negative => -v,
+                Some(v) => v,
+                None => value_of(&out[at..]),
+            };
+        }
+    }
+    push_number_slow(out, value, style, decimals)
+}
+
+/// [`push_number`] through the standard formatter's text, edited into the style: for
+/// what [`fixed_digits`] does not cover (NaN, infinities, values whose digits do not fit
+/// a `u64`) and for styles wider than [`TEXT_MAX`].
+fn push_number_slow(out: &mut String, value: f64, style: Style, decimals: usize) -> f64 {
+    use std::fmt::Write as _;
+    let start = out.len();
+    let _ = write!(out, "{:.decimals$}", value.abs());
     let negative = value < 0.0
         && out.as_bytes()[start..]
             .iter()
@@ -65,23 +97,11 @@ pub(crate) fn push_number(out: &mut String, value: f64, style: Style, min_decima
         out.push('.');
     }
     if negative {
-        out.insert(sign_at, '-');
+        out.insert(start, '-');
     } else if style.plus {
-        out.insert(sign_at, '+');
+        out.insert(start, '+');
     }
-    match digits {
-        // The written digits over 10^decimals: both exact in an f64, so the division is
-        // the correctly rounded value the parser would return.
-        Some(n) => {
-            let v = n as f64 / POW10[decimals];
-            if negative {
-                -v
-            } else {
-                v
-            }
-        }
-        None => value_of(&out[sign_at..]),
-    }
+    value_of(&out[start..])
 }
 
 /// The value a formatted number reads back as.
@@ -89,90 +109,212 @@ pub(crate) fn value_of(text: &str) -> f64 {
     text.parse().unwrap_or(f64::NAN)
 }
 
-/// Powers of ten that the fixed-point path scales by (exact in an f64).
-const POW10: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
-const POW10_INT: [u64; 10] = [
-    1,
-    10,
-    100,
-    1_000,
-    10_000,
-    100_000,
-    1_000_000,
-    10_000_000,
-    100_000_000,
-    1_000_000_000,
+/// Powers of ten, exact in an f64 (10^22 is the last that is).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// The digits of `v` (not negative) rounded to `decimals` places as an integer (`v` ×
-/// 10^decimals), where the integer path is sure to round as the standard formatter does
-/// (see [`push_fixed`]); `None` near a tie, for large values and for NaN.
-fn fixed_digits(v: f64, decimals: usize) -> Option<u64> {
-    let scale = *POW10.get(decimals)?;
-    let scaled = v * scale;
-    if scaled.is_nan() || scaled >= 1e9 {
+/// Powers of ten in a `u64` (10^19 is the last that fits): the decimals the integer path
+/// writes.
+const POW10_INT: [u64; 20] = {
+    let mut p = [1u64; 20];
+    let mut i = 1;
+    while i < 20 {
+        p[i] = p[i - 1] * 10;
+        i += 1;
+    }
+    p
+};
+
+/// `00` to `99`, two ASCII digits each.
+const PAIRS: [u8; 200] = {
+    let mut t = [0u8; 200];
+    let mut i = 0;
+    while i < 100 {
+        t[2 * i] = b'0' + (i / 10) as u8;
+        t[2 * i + 1] = b'0' + (i % 10) as u8;
+        i += 1;
+    }
+    t
+};
+
+/// |`v`| × 10^`decimals` rounded to a whole number exactly as the standard formatter
+/// rounds it: `format!("{:.*}", decimals, v.abs())` without the point, as an integer.
+/// That formatter rounds the exact binary value, half to even, and so does this, in
+/// integers: |`v`| is m × 2^e (m < 2^53), so the scaled value is m × 10^decimals (below
+/// 2^117, exact in a `u128`) shifted by e, and the bits shifted out decide the rounding
+/// against exactly one half. No tolerance and no fallback: the result is the formatter's
+/// for every f64. `None` for NaN and infinities, more than 19 decimals and results from
+/// 2^64 up.
+pub(crate) fn fixed_digits(v: f64, decimals: usize) -> Option<u64> {
+    let p10 = *POW10_INT.get(decimals)?;
+    let bits = v.to_bits() & !(1 << 63);
+    let biased = (bits >> 52) as i32;
+    if biased == 0x7ff {
         return None;
     }
-    let floor = scaled.floor();
-    let frac = scaled - floor;
-    if (frac - 0.5).abs() <= 1e-6 {
-        return None;
+    let fraction = bits & ((1 << 52) - 1);
+    // A subnormal has no implicit leading bit and the exponent of the smallest normal.
+    let (m, e) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | 1 << 52, biased - 1075)
+    };
+    let p = u128::from(m) * u128::from(p10);
+    if e >= 0 {
+        // A whole number (m ≥ 2^52): the digits are p × 2^e, fitting a u64 only for
+        // small e.
+        if e > 11 {
+            return None;
+        }
+        return u64::try_from(p << e).ok();
     }
-    Some(if frac > 0.5 { floor + 1.0 } else { floor } as u64)
+    let s = e.unsigned_abs();
+    // p < 2^117 ≤ 2^(s-1): less than half a unit, so it rounds to zero.
+    if s >= 118 {
+        return Some(0);
+    }
+    let q = p >> s;
+    let rest = p & ((1u128 << s) - 1);
+    let half = 1u128 << (s - 1);
+    let up = rest > half || (rest == half && q & 1 == 1);
+    u64::try_from(q + u128::from(up)).ok()
+}
+
+/// The value of the text of `n` / 10^`decimals` as the parser reads it: the quotient of
+/// two numbers exact in an f64 is the correctly rounded value. `None` when `n` is not
+/// exact in an f64 (from 2^53 up).
+fn exact_value(n: u64, decimals: usize) -> Option<f64> {
+    (n <= 1 << 53).then(|| n as f64 / POW10[decimals])
+}
+
+/// The longest text the integer path writes in place; longer (zero-padded) styles take
+/// the standard formatter's path.
+pub(crate) const TEXT_MAX: usize = 64;
+
+/// How a fixed-point number is laid out around its digits.
+#[derive(Clone, Copy)]
+pub(crate) struct Layout {
+    /// A sign written first.
+    pub(crate) sign: Option<u8>,
+    /// The integer part zero-padded to this many digits.
+    pub(crate) pad: usize,
+    /// No integer digit when the integer part is 0 and there are decimals (`.5`).
+    pub(crate) bare_point: bool,
+    /// A point also without decimals (`12.`, as the rewriter writes), else only before
+    /// decimals (`12`, as `format!` writes).
+    pub(crate) point: bool,
+}
+
+impl Layout {
+    /// Plain `format!("{:.*}")` digits: no sign, no padding.
+    pub(crate) const PLAIN: Layout = Layout {
+        sign: None,
+        pad: 0,
+        bare_point: false,
+        point: false,
+    };
+
+    /// Writes `n` / 10^`decimals` (`decimals` ≤ 19) from the start of `dst`; returns its
+    /// length, or `None` (nothing written) when `dst` is too short.
+    pub(crate) fn write(self, dst: &mut [u8], n: u64, decimals: usize) -> Option<usize> {
+        // Constant divisors for the decimals of millimetres and inches.
+        let (int, frac) = match decimals {
+            3 => (n / 1_000, n % 1_000),
+            4 => (n / 10_000, n % 10_000),
+            _ => {
+                let p = *POW10_INT.get(decimals)?;
+                (n / p, n % p)
+            }
+        };
+        let int_len = if self.bare_point && int == 0 && decimals > 0 {
+            0
+        } else {
+            int.checked_ilog10().map_or(1, |l| l as usize + 1)
+        };
+        let sign_len = usize::from(self.sign.is_some());
+        let int_width = int_len.max(self.pad);
+        let point = self.point || decimals > 0;
+        let len = sign_len + int_width + usize::from(point) + decimals;
+        let dst = dst.get_mut(..len)?;
+        if let Some(s) = self.sign {
+            dst[0] = s;
+        }
+        dst[sign_len..sign_len + int_width - int_len].fill(b'0');
+        let int_end = sign_len + int_width;
+        put_digits(&mut dst[int_end - int_len..int_end], int);
+        if point {
+            dst[int_end] = b'.';
+        }
+        put_digits(&mut dst[len - decimals..], frac);
+        Some(len)
+    }
+}
+
+/// Writes the last `dst.len()` decimal digits of `x` into `dst` (zero-padded), two at a
+/// time.
+fn put_digits(dst: &mut [u8], mut x: u64) {
+    let mut end = dst.len();
+    while end >= 2 {
+        let r = (x % 100) as usize * 2;
+        x /= 100;
+        dst[end - 2..end].copy_from_slice(&PAIRS[r..r + 2]);
+        end -= 2;
+    }
+    if end == 1 {
+        dst[0] = b'0' + (x % 10) as u8;
+    }
+}
+
+/// Appends ASCII `bytes` to `out`.
+pub(crate) fn push_ascii(out: &mut String, bytes: &[u8]) {
+    out.reserve(bytes.len());
+    for &b in bytes {
+        out.push(char::from(b));
+    }
 }
 
 /// `value` rounded to `decimals` places as the standard formatter rounds it, read back:
-/// `format!("{value:.decimals$}").parse()`, without the text where the integer path is
-/// sure (the sign kept, so -0.0001 at 3 places is -0.0 as the text `-0.000` reads).
+/// `format!("{value:.decimals$}").parse()`, without the text where the integer path
+/// covers it (the sign kept, so -0.0001 at 3 places is -0.0 as the text `-0.000` reads).
 pub(crate) fn rounded(value: f64, decimals: usize) -> f64 {
-    match fixed_digits(value.abs(), decimals) {
-        Some(n) => {
-            let v = n as f64 / POW10[decimals];
-            if value.is_sign_negative() {
-                -v
-            } else {
-                v
-            }
-        }
+    match fixed_digits(value, decimals).and_then(|n| exact_value(n, decimals)) {
+        Some(v) if value.is_sign_negative() => -v,
+        Some(v) => v,
         None => format!("{value:.decimals$}").parse().unwrap_or(f64::NAN),
     }
 }
 
-/// Appends `v` (not negative) with `decimals` digits after the point, byte for byte what
-/// `format!("{:.*}", decimals, v)` writes: that formatter rounds the exact binary value,
-/// half to even. The fast path scales into an integer; the product is within 2e-7 of the
-/// exact scaled value below 1e9, so it rounds the same way except within that distance of
-/// a tie, where the standard formatter decides. Returns the written digits as an integer
-/// when the fast path wrote them.
+/// Appends |`v`| with `decimals` digits after the point, byte for byte what
+/// `format!("{:.*}", decimals, v.abs())` writes (rounding the exact binary value, half to
+/// even: [`fixed_digits`]); through the standard formatter where the digits do not fit a
+/// `u64`. Returns the written digits as an integer when the integer path wrote them.
 pub(crate) fn push_fixed(out: &mut String, v: f64, decimals: usize) -> Option<u64> {
-    let Some(n) = fixed_digits(v, decimals) else {
-        use std::fmt::Write as _;
-        let _ = write!(out, "{v:.decimals$}");
-        return None;
-    };
-    let (mut int, mut fr) = (n / POW10_INT[decimals], n % POW10_INT[decimals]);
-    // At most 9 integer digits, a point and 9 decimals.
-    let mut buf = [0u8; 20];
-    let mut i = buf.len();
-    for _ in 0..decimals {
-        i -= 1;
-        buf[i] = b'0' + (fr % 10) as u8;
-        fr /= 10;
-    }
-    if decimals > 0 {
-        i -= 1;
-        buf[i] = b'.';
-    }
-    loop {
-        i -= 1;
-        buf[i] = b'0' + (int % 10) as u8;
-        int /= 10;
-        if int == 0 {
-            break;
+    if let Some(n) = fixed_digits(v, decimals) {
+        let mut buf = [0u8; TEXT_MAX];
+        if let Some(len) = Layout::PLAIN.write(&mut buf, n, decimals) {
+            push_ascii(out, &buf[..len]);
+            return Some(n);
         }
     }
-    out.extend(buf[i..].iter().map(|&b| b as char));
-    Some(n)
+    use std::fmt::Write as _;
+    let _ = write!(out, "{:.decimals$}", v.abs());
+    None
+}
+
+/// `v` with `decimals` digits after the point and never a negative zero (`-0.000` is
+/// `0.000`), written from the start of `dst`: the reports' figure
+/// ([`crate::report::push_fixed`]) as bytes. Returns its length; `None` (nothing
+/// written) where the integer path does not cover `v` or `dst` is too short.
+pub(crate) fn write_fixed(dst: &mut [u8], v: f64, decimals: usize) -> Option<usize> {
+    let n = fixed_digits(v, decimals)?;
+    let sign = (v < 0.0 && n != 0).then_some(b'-');
+    Layout {
+        sign,
+        ..Layout::PLAIN
+    }
+    .write(dst, n, decimals)
 }
 
 #[cfg(test)]
@@ -303,6 +445,145 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The values of the exhaustive-by-sampling test: random bit patterns (every
+    /// exponent: subnormals, huge values, NaN, infinities), decimal ties `(k + 0.5) /
+    /// 10^d` as the nearest f64 and their neighbours a few ulps either side, exact
+    /// binary ties (`k / 2^t`, which are ties at 3 or 4 decimals when `t` ≤ 4 or 5),
+    /// drilling coordinates on fine grids, each also negated.
+    fn sample_values(count: usize, seed: u64) -> Vec<f64> {
+        let mut x = seed;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut values = vec![0.0, f64::MIN_POSITIVE, 5e-324, f64::MAX, 2f64.powi(53)];
+        values.extend([2f64.powi(64), 2f64.powi(64) - 2048.0, 1.8446744073709552e19]);
+        while values.len() < count {
+            let r = next();
+            let v = match r % 6 {
+                0 => f64::from_bits(next()),
+                1 | 2 => {
+                    let d = (r >> 8) % 8;
+                    let k = (next() % 2_000_000_000) as f64;
+                    let tie = (k + 0.5) / 10f64.powi(d as i32);
+                    let ulps = (next() % 7) as i64 - 3;
+                    let bits = tie.to_bits() as i64 + ulps;
+                    f64::from_bits(bits as u64)
+                }
+                3 => {
+                    let t = (r >> 8) % 12;
+                    (next() % 100_000_000) as f64 / 2f64.powi(t as i32)
+                }
+                4 => {
+                    let v = (next() % 4_000_000) as f64 * 0.0005 - 1000.0;
+                    match (r >> 8) % 3 {
+                        0 => v,
+                        1 => v.next_up(),
+                        _ => v.next_down(),
+                    }
+                }
+                _ => {
+                    let e = (r >> 8) % 80;
+                    let m = (next() % 1_000_000_007) as f64;
+                    m * 10f64.powi(e as i32 - 40)
+                }
+            };
+            values.push(v);
+            values.push(-v);
+        }
+        values
+    }
+
+    /// `format!("{:.*}")`'s digits without the point, as an integer, where they fit.
+    fn reference_digits(v: f64, d: usize) -> Option<u64> {
+        let t = format!("{:.*}", d, v.abs());
+        t.bytes().filter(|b| *b != b'.').try_fold(0u64, |n, b| {
+            b.is_ascii_digit()
+                .then_some(())
+                .and(n.checked_mul(10)?.checked_add(u64::from(b - b'0')))
+        })
+    }
+
+    /// Every path of the integer formatter against the standard formatter, on about
+    /// three million (value, decimals) pairs: the digits, the plain text, the reports'
+    /// figure without negative zero, the value read back, and the rewriter's styles.
+    #[test]
+    fn the_integer_path_is_the_standard_formatter_for_sampled_f64s() {
+        let styles = ["1.", "-.5", "+2", "007.5", "1.2500"].map(style);
+        let values = sample_values(250_000, 0x2545_F491_4F6C_DD1D);
+        let mut covered = 0usize;
+        for (i, &v) in values.iter().enumerate() {
+            for d in [(i % 23), 3, 4] {
+                let want = format!("{:.*}", d, v.abs());
+                let digits = fixed_digits(v, d);
+                if let Some(n) = digits {
+                    covered += 1;
+                    assert_eq!(Some(n), reference_digits(v, d), "{v:e} at {d}");
+                }
+                let mut got = String::from("X");
+                assert_eq!(push_fixed(&mut got, v, d), digits, "{v:e} at {d}");
+                assert_eq!(&got[1..], want, "{v:e} at {d}");
+                let signed = format!("{v:.d$}");
+                let want_signed = if signed.bytes().any(|b| (b'1'..=b'9').contains(&b)) {
+                    signed
+                } else {
+                    want.clone()
+                };
+                assert_eq!(crate::report::fixed(v, d), want_signed, "{v:e} at {d}");
+                let back: f64 = format!("{v:.d$}").parse().unwrap_or(f64::NAN);
+                let r = rounded(v, d);
+                assert!(
+                    r.to_bits() == back.to_bits() || (r.is_nan() && back.is_nan()),
+                    "{v:e} at {d}: {r:e} vs {back:e}"
+                );
+            }
+            let st = styles[i % styles.len()];
+            let min = [0, 3, 4][i % 3];
+            let mut got = String::from("X");
+            let back = push_number(&mut got, v, st, min);
+            let want = reference(v, st, min);
+            assert_eq!(&got[1..], want, "{v:e} {st:?} {min}");
+            let parsed = value_of(&want);
+            assert!(
+                back.to_bits() == parsed.to_bits() || (back.is_nan() && parsed.is_nan()),
+                "{v:e} {st:?} {min}: {back} vs {parsed}"
+            );
+        }
+        // The integer path, not the fallback, decides nearly everything sampled.
+        assert!(
+            covered > values.len() * 2,
+            "{covered} of {}",
+            values.len() * 3
+        );
+    }
+
+    /// Every exact binary tie at 0 to 4 decimals up to 1000 (`k / 2^t`, half a unit
+    /// exactly), and its neighbours: half to even, as the standard formatter rounds.
+    #[test]
+    fn exact_ties_round_half_to_even() {
+        for d in 0..=4usize {
+            // (2j + 1) / (2 × 10^d) is exact in binary only as an odd multiple of
+            // 2^-(d + 1) (5^d divides 2j + 1): walk the multiples of 2^-(d + 1).
+            let step = 0.5f64.powi(d as i32 + 1);
+            let mut v = 0.0f64;
+            while v < 1000.0 {
+                for w in [v, v.next_up(), v.next_down().max(0.0)] {
+                    let mut got = String::new();
+                    push_fixed(&mut got, w, d);
+                    assert_eq!(got, format!("{w:.d$}"), "{w:e} at {d}");
+                }
+                v += step;
+            }
+        }
+        assert_eq!(fixed_digits(0.125, 2), Some(12));
+        assert_eq!(fixed_digits(0.375, 2), Some(38));
+        assert_eq!(fixed_digits(2.5, 0), Some(2));
+        assert_eq!(fixed_digits(0.0625, 3), Some(62));
+        assert_eq!(fixed_digits(1.0005, 3), Some(1000));
     }
 
     #[test]
