@@ -491,9 +491,10 @@ fn holes(
                 HolesFormat::Json => holecomp::report::listing::Format::Json,
             },
         )
+        .into_bytes()
     });
     print_diagnostics(path, &src, &diagnostics);
-    to_stdout(text.as_bytes(), "the listing")?;
+    to_stdout(&text, "the listing")?;
     Ok(0)
 }
 

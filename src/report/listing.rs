@@ -52,84 +52,121 @@ impl CycleNames<'_> {
     }
 }
 
+/// A text of at most `N` bytes in a fixed array, so that it is copied into a row with one
+/// fixed-size move; a longer one (a long call name) is kept in `long`.
+#[derive(Clone)]
+struct Field<const N: usize> {
+    bytes: [u8; N],
+    len: usize,
+    long: Vec<u8>,
+}
+
+impl<const N: usize> Field<N> {
+    fn new() -> Field<N> {
+        Field {
+            bytes: [0; N],
+            len: 0,
+            long: Vec::new(),
+        }
+    }
+
+    fn set(&mut self, text: &[u8]) {
+        self.len = text.len();
+        if let Some(b) = self.bytes.get_mut(..text.len()) {
+            b.copy_from_slice(text);
+        } else {
+            self.long.clear();
+            self.long.extend_from_slice(text);
+        }
+    }
+
+    /// `v` with `decimals` decimals ([`push_fixed`]), written in place where it fits.
+    fn set_fixed(&mut self, v: f64, decimals: usize) {
+        match crate::rewrite::format::write_fixed(&mut self.bytes, v, decimals) {
+            Some(len) => self.len = len,
+            None => {
+                let mut s = String::new();
+                push_fixed(&mut s, v, decimals);
+                self.set(s.as_bytes());
+            }
+        }
+    }
+}
+
 /// A whole number as decimal text, kept from row to row: the index counts up by one and
 /// the line stays or grows a little, so the text is mostly carried, not rewritten.
 struct Decimal {
     value: Option<u64>,
-    /// The digits, right-aligned; the text is `digits[start..]`.
-    digits: [u8; 20],
-    start: usize,
+    /// The digits, left-aligned: `u64::MAX` has 20.
+    text: Field<24>,
 }
 
 impl Decimal {
     fn new() -> Decimal {
         Decimal {
             value: None,
-            digits: [b'0'; 20],
-            start: 20,
+            text: Field::new(),
         }
     }
 
     /// The text of `n`.
-    fn of(&mut self, n: u64) -> &str {
+    fn of(&mut self, n: u64) -> &Field<24> {
         match self.value {
             Some(v) if v == n => {}
             Some(v) if v.checked_add(1) == Some(n) => {
-                // Add one: carry through the trailing nines, into a new leading digit
-                // when all were nines (the bytes before `start` are left from longer
-                // numbers, not zeros). `v` < u64::MAX, so it is never twenty nines.
-                let mut i = self.digits.len();
+                // Add one: carry through the trailing nines; when all were nines, the
+                // number is a one and as many zeros.
+                let digits = &mut self.text.bytes[..self.text.len];
+                let mut i = digits.len();
                 loop {
-                    i -= 1;
-                    if i < self.start {
-                        self.digits[i] = b'1';
-                        self.start = i;
+                    if i == 0 {
+                        // All were nines, and are zeros now.
+                        digits[0] = b'1';
+                        self.text.bytes[self.text.len] = b'0';
+                        self.text.len += 1;
                         break;
                     }
-                    if self.digits[i] == b'9' {
-                        self.digits[i] = b'0';
+                    i -= 1;
+                    if digits[i] == b'9' {
+                        digits[i] = b'0';
                     } else {
-                        self.digits[i] += 1;
+                        digits[i] += 1;
                         break;
                     }
                 }
             }
             _ => {
-                let mut m = n;
-                let mut i = self.digits.len();
-                loop {
-                    i -= 1;
-                    self.digits[i] = b'0' + (m % 10) as u8;
-                    m /= 10;
-                    if m == 0 {
-                        break;
-                    }
-                }
-                self.start = i;
+                let len = n.checked_ilog10().map_or(1, |l| l as usize + 1);
+                crate::rewrite::format::put_digits(&mut self.text.bytes[..len], n);
+                self.text.len = len;
             }
         }
         self.value = Some(n);
-        // ASCII digits are always UTF-8.
-        std::str::from_utf8(&self.digits[self.start..]).unwrap_or_default()
+        &self.text
     }
 }
 
 /// A coordinate's text, kept from row to row: along a row of holes one of X and Y stays
 /// the same, and is then not formatted again.
-#[derive(Default)]
 struct Figure {
     /// The value's bits and the decimals it was written with.
     key: Option<(u64, usize)>,
-    text: String,
+    text: Field<32>,
 }
 
 impl Figure {
+    fn new() -> Figure {
+        Figure {
+            key: None,
+            text: Field::new(),
+        }
+    }
+
     /// The text of `v` with `decimals` decimals ([`push_fixed`]).
-    fn of(&mut self, v: f64, decimals: usize) -> &str {
+    fn of(&mut self, v: f64, decimals: usize) -> &Field<32> {
         let key = Some((v.to_bits(), decimals));
         if self.key != key {
-            self.text.clear();
-            push_fixed(&mut self.text, v, decimals);
+            self.text.set_fixed(v, decimals);
             self.key = key;
         }
         &self.text
@@ -138,10 +175,21 @@ impl Figure {
 
 /// The end of the last row written (`,z,r,units,inherited` and the line end), with what
 /// it was written for: the bits of Z and R, the units and the inherited letters.
-#[derive(Default)]
 struct Tail {
     key: Option<(u64, u64, Units, u8)>,
-    text: String,
+    text: Field<96>,
+}
+
+/// Appends the text of `f` to `out`: a short one as the whole `N`-byte buffer, a
+/// fixed-size move, and then the bytes after its text dropped again.
+fn put<const N: usize>(out: &mut Vec<u8>, f: &Field<N>) {
+    if f.len <= N {
+        let at = out.len();
+        out.extend_from_slice(&f.bytes);
+        out.truncate(at + f.len);
+    } else {
+        out.extend_from_slice(&f.long);
+    }
 }
 
 /// The CSV listing, written row by row as the holes are found: every figure in place,
@@ -150,8 +198,11 @@ struct Tail {
 /// series).
 pub(crate) struct CsvRows<'d> {
     names: CycleNames<'d>,
-    out: String,
-    last: Tail,
+    /// The cycle of the last row and its name.
+    cycle: Option<CycleId>,
+    name: Field<32>,
+    out: Vec<u8>,
+    tail: Tail,
     index: Decimal,
     line: Decimal,
     x: Figure,
@@ -162,51 +213,60 @@ impl<'d> CsvRows<'d> {
     /// The header alone, with room for `rows` rows.
     fn new(d: &'d Dialect, rows: usize) -> CsvRows<'d> {
         // About 50 bytes a row.
-        let mut out = String::with_capacity(64 + rows * 56);
-        out.push_str("index,line,cycle,x,y,z,r,units,inherited\n");
+        let mut out = Vec::with_capacity(64 + rows * 56);
+        out.extend_from_slice(b"index,line,cycle,x,y,z,r,units,inherited\n");
         CsvRows {
             names: CycleNames {
                 d,
                 known: Vec::new(),
             },
+            cycle: None,
+            name: Field::new(),
             out,
-            last: Tail::default(),
+            tail: Tail {
+                key: None,
+                text: Field::new(),
+            },
             index: Decimal::new(),
             line: Decimal::new(),
-            x: Figure::default(),
-            y: Figure::default(),
+            x: Figure::new(),
+            y: Figure::new(),
         }
     }
 
     /// Appends the row of `h`.
     fn row(&mut self, h: &DrillPoint) {
-        let out = &mut self.out;
-        out.push_str(self.index.of(h.index as u64));
-        out.push(',');
-        out.push_str(self.line.of(u64::from(h.line)));
-        out.push(',');
-        out.push_str(self.names.of(h.cycle));
-        out.push(',');
-        let decimals = h.units.min_decimals();
-        out.push_str(self.x.of(h.x, decimals));
-        out.push(',');
-        out.push_str(self.y.of(h.y, decimals));
-        let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
-        let tail = &mut self.last;
-        if tail.key != key {
-            tail.text.clear();
-            for v in [h.z, h.r] {
-                tail.text.push(',');
-                push_fixed(&mut tail.text, v, decimals);
-            }
-            tail.text.push(',');
-            tail.text.push_str(h.units.name());
-            tail.text.push(',');
-            tail.text.push_str(inherited(h));
-            tail.text.push('\n');
-            tail.key = key;
+        if self.cycle != Some(h.cycle) {
+            self.name.set(self.names.of(h.cycle).as_bytes());
+            self.cycle = Some(h.cycle);
         }
-        out.push_str(&tail.text);
+        let decimals = h.units.min_decimals();
+        let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
+        if self.tail.key != key {
+            let mut t = String::new();
+            for v in [h.z, h.r] {
+                t.push(',');
+                push_fixed(&mut t, v, decimals);
+            }
+            t.push(',');
+            t.push_str(h.units.name());
+            t.push(',');
+            t.push_str(inherited(h));
+            t.push('\n');
+            self.tail.text.set(t.as_bytes());
+            self.tail.key = key;
+        }
+        let out = &mut self.out;
+        put(out, self.index.of(h.index as u64));
+        out.push(b',');
+        put(out, self.line.of(u64::from(h.line)));
+        out.push(b',');
+        put(out, &self.name);
+        out.push(b',');
+        put(out, self.x.of(h.x, decimals));
+        out.push(b',');
+        put(out, self.y.of(h.y, decimals));
+        put(out, &self.tail.text);
     }
 }
 
@@ -219,10 +279,14 @@ impl Observer for CsvRows<'_> {
 }
 
 /// Interprets a word-address program and writes its CSV listing as the holes are found
-/// (no list of the holes is kept): the text of [`holes`] with [`Format::Csv`], and the
-/// run's outcome. A caller that finds errors in the outcome discards the text.
-pub fn csv(src: &[u8], d: &Dialect) -> (String, Outcome) {
-    let mut rows = CsvRows::new(d, 0);
+/// (no list of the holes is kept): the text of [`holes`] with [`Format::Csv`] (as bytes:
+/// every figure is ASCII, and 50 MB are not checked again for UTF-8), and the run's
+/// outcome. A caller that finds errors in the outcome discards the text.
+pub fn csv(src: &[u8], d: &Dialect) -> (Vec<u8>, Outcome) {
+    // Room for rows three times as long as the lines, so that the text is not copied as
+    // it grows: the rows of continuation blocks like `X123.456 Y789.012` are.
+    // Untouched room costs no memory, and a longer listing grows as usual.
+    let mut rows = CsvRows::new(d, src.len() / 19 + 1);
     let out = interp::run(src, d, &mut rows);
     (rows.out, out)
 }
@@ -239,7 +303,9 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
             for h in holes {
                 rows.row(h);
             }
-            rows.out
+            // Built from ASCII figures and the names' UTF-8: never lossy.
+            String::from_utf8(rows.out)
+                .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
         }
         Format::Json => {
             let rows: Vec<serde_json::Value> = holes
@@ -298,7 +364,7 @@ mod tests {
     /// program whose depth, R plane and units change between the rows.
     #[test]
     fn the_streamed_csv_is_the_listing_of_the_collected_holes() {
-        let programs: [(&str, &[u8]); 5] = [
+        let samples: [(&str, &[u8]); 5] = [
             (
                 "fanuc",
                 include_bytes!("../../samples/inch-plate/inch-plate.nc"),
@@ -322,14 +388,35 @@ mod tests {
                   G80\nG21 G0 X7. Y7.\nG1 Z-5.\nG0 Z50.\nM30\n",
             ),
         ];
-        for (dialect, src) in programs {
-            let d = Dialect::builtin(dialect).unwrap();
+        let mut programs: Vec<(Dialect, &[u8])> = samples
+            .into_iter()
+            .map(|(name, src)| (Dialect::builtin(name).unwrap(), src))
+            .collect();
+        // Fields longer than their fixed buffers: a call name of 40 bytes, and figures
+        // of more than 32 (digits beyond a u64 go through the standard formatter).
+        let mut long = Dialect::builtin("sinumerik").unwrap();
+        let mut call = long.calls[0].clone();
+        call.name = "DRILL_WITH_A_NAME_LONGER_THAN_THIRTY_TWO".into();
+        long.calls.push(call);
+        programs.push((
+            long,
+            b"G17 G90 G71\nG0 X0 Y0 Z50\nMCALL DRILL_WITH_A_NAME_LONGER_THAN_THIRTY_TWO(50, 0, 2, -5, )\n\
+              X20 Y20\nX123456789012345678901234567890.5 Y-98765432109876543210987654321.25\n\
+              X40\nX60\nMCALL\nM30\n",
+        ));
+        programs.push((
+            Dialect::builtin("fanuc").unwrap(),
+            b"G21 G90 G0 X0. Y0. Z50.\nG99 G81 X1. Y2. Z-123456789012345678901234567890.1 R2. F100.\n\
+              X99999999999999999999. Y-18446744073709551.616\nX3.\nX4.\nG80\nM30\n",
+        ));
+        let mut long_rows = 0;
+        for (d, src) in programs {
             let (collected, out) = interp::holes(src, &d);
             assert!(!out.has_errors(), "{:?}", out.diagnostics);
             assert!(collected.len() > 3);
             let (streamed, out2) = csv(src, &d);
             assert_eq!(out2.holes, collected.len());
-            assert_eq!(streamed, holes(&collected, &d, Format::Csv));
+            assert_eq!(streamed, holes(&collected, &d, Format::Csv).as_bytes());
             // Every field written afresh, nothing cached.
             let mut want = String::from("index,line,cycle,x,y,z,r,units,inherited\n");
             for h in &collected {
@@ -347,8 +434,13 @@ mod tests {
                     super::inherited(h)
                 ));
             }
-            assert_eq!(streamed, want);
+            assert_eq!(streamed, want.as_bytes());
+            long_rows += want
+                .lines()
+                .filter(|row| row.split(',').any(|f| f.len() > 32))
+                .count();
         }
+        assert!(long_rows >= 4, "{long_rows}");
     }
 
     /// The carried decimal text is the number's, counting up, staying, jumping (also
@@ -377,7 +469,8 @@ mod tests {
             seq.push(n);
         }
         for n in seq {
-            assert_eq!(d.of(n), n.to_string());
+            let f = d.of(n);
+            assert_eq!(&f.bytes[..f.len], n.to_string().as_bytes());
         }
     }
 

@@ -241,7 +241,10 @@ impl Layout {
         if let Some(s) = self.sign {
             dst[0] = s;
         }
-        dst[sign_len..sign_len + int_width - int_len].fill(b'0');
+        // A loop, not `fill`: usually nothing to pad, and no call for it.
+        for b in &mut dst[sign_len..sign_len + int_width - int_len] {
+            *b = b'0';
+        }
         let int_end = sign_len + int_width;
         put_digits(&mut dst[int_end - int_len..int_end], int);
         if point {
@@ -254,7 +257,7 @@ impl Layout {
 
 /// Writes the last `dst.len()` decimal digits of `x` into `dst` (zero-padded), two at a
 /// time.
-fn put_digits(dst: &mut [u8], mut x: u64) {
+pub(crate) fn put_digits(dst: &mut [u8], mut x: u64) {
     let mut end = dst.len();
     while end >= 2 {
         let r = (x % 100) as usize * 2;
