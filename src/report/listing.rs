@@ -80,24 +80,31 @@ impl<const N: usize> Field<N> {
         }
     }
 
-    /// `v` with `decimals` decimals ([`push_fixed`]), written in place where it fits.
-    fn set_fixed(&mut self, v: f64, decimals: usize) {
-        match crate::rewrite::format::write_fixed(&mut self.bytes, v, decimals) {
-            Some(len) => self.len = len,
-            None => {
-                let mut s = String::new();
-                push_fixed(&mut s, v, decimals);
-                self.set(s.as_bytes());
+    /// `lead` (a separator or nothing), then `v` with `decimals` decimals
+    /// ([`push_fixed`]), written in place where it fits.
+    fn set_fixed(&mut self, lead: &[u8], v: f64, decimals: usize) {
+        let k = lead.len();
+        if let Some(b) = self.bytes.get_mut(..k) {
+            b.copy_from_slice(lead);
+            if let Some(len) =
+                crate::rewrite::format::write_fixed(&mut self.bytes[k..], v, decimals)
+            {
+                self.len = k + len;
+                return;
             }
         }
+        let mut s = String::from_utf8_lossy(lead).into_owned();
+        push_fixed(&mut s, v, decimals);
+        self.set(s.as_bytes());
     }
 }
 
-/// A whole number as decimal text, kept from row to row: the index counts up by one and
-/// the line stays or grows a little, so the text is mostly carried, not rewritten.
+/// A whole number as decimal text and the comma after it, kept from row to row: the
+/// index counts up by one and the line stays or grows a little, so the text is mostly
+/// carried, not rewritten.
 struct Decimal {
     value: Option<u64>,
-    /// The digits, left-aligned: `u64::MAX` has 20.
+    /// The digits and the comma, left-aligned: `u64::MAX` has 20 digits.
     text: Field<24>,
 }
 
@@ -109,20 +116,21 @@ impl Decimal {
         }
     }
 
-    /// The text of `n`.
+    /// The text of `n` and a comma.
     fn of(&mut self, n: u64) -> &Field<24> {
         match self.value {
             Some(v) if v == n => {}
             Some(v) if v.checked_add(1) == Some(n) => {
                 // Add one: carry through the trailing nines; when all were nines, the
-                // number is a one and as many zeros.
-                let digits = &mut self.text.bytes[..self.text.len];
+                // number is a one and as many zeros, one digit longer.
+                let len = self.text.len;
+                let digits = &mut self.text.bytes[..len - 1];
                 let mut i = digits.len();
                 loop {
                     if i == 0 {
-                        // All were nines, and are zeros now.
                         digits[0] = b'1';
-                        self.text.bytes[self.text.len] = b'0';
+                        self.text.bytes[len - 1] = b'0';
+                        self.text.bytes[len] = b',';
                         self.text.len += 1;
                         break;
                     }
@@ -136,9 +144,10 @@ impl Decimal {
                 }
             }
             _ => {
-                let len = n.checked_ilog10().map_or(1, |l| l as usize + 1);
+                let len = crate::rewrite::format::digit_count(n);
                 crate::rewrite::format::put_digits(&mut self.text.bytes[..len], n);
-                self.text.len = len;
+                self.text.bytes[len] = b',';
+                self.text.len = len + 1;
             }
         }
         self.value = Some(n);
@@ -162,11 +171,11 @@ impl Figure {
         }
     }
 
-    /// The text of `v` with `decimals` decimals ([`push_fixed`]).
-    fn of(&mut self, v: f64, decimals: usize) -> &Field<32> {
+    /// `lead`, then the text of `v` with `decimals` decimals ([`push_fixed`]).
+    fn of(&mut self, lead: &[u8], v: f64, decimals: usize) -> &Field<32> {
         let key = Some((v.to_bits(), decimals));
         if self.key != key {
-            self.text.set_fixed(v, decimals);
+            self.text.set_fixed(lead, v, decimals);
             self.key = key;
         }
         &self.text
@@ -198,7 +207,7 @@ fn put<const N: usize>(out: &mut Vec<u8>, f: &Field<N>) {
 /// series).
 pub(crate) struct CsvRows<'d> {
     names: CycleNames<'d>,
-    /// The cycle of the last row and its name.
+    /// The cycle of the last row, and its name and a comma.
     cycle: Option<CycleId>,
     name: Field<32>,
     out: Vec<u8>,
@@ -234,10 +243,12 @@ impl<'d> CsvRows<'d> {
         }
     }
 
-    /// Appends the row of `h`.
+    /// Appends the row of `h`: six fields, each with its separators.
     fn row(&mut self, h: &DrillPoint) {
         if self.cycle != Some(h.cycle) {
-            self.name.set(self.names.of(h.cycle).as_bytes());
+            let mut name = self.names.of(h.cycle).as_bytes().to_vec();
+            name.push(b',');
+            self.name.set(&name);
             self.cycle = Some(h.cycle);
         }
         let decimals = h.units.min_decimals();
@@ -258,14 +269,10 @@ impl<'d> CsvRows<'d> {
         }
         let out = &mut self.out;
         put(out, self.index.of(h.index as u64));
-        out.push(b',');
         put(out, self.line.of(u64::from(h.line)));
-        out.push(b',');
         put(out, &self.name);
-        out.push(b',');
-        put(out, self.x.of(h.x, decimals));
-        out.push(b',');
-        put(out, self.y.of(h.y, decimals));
+        put(out, self.x.of(b"", h.x, decimals));
+        put(out, self.y.of(b",", h.y, decimals));
         put(out, &self.tail.text);
     }
 }
@@ -470,7 +477,7 @@ mod tests {
         }
         for n in seq {
             let f = d.of(n);
-            assert_eq!(&f.bytes[..f.len], n.to_string().as_bytes());
+            assert_eq!(&f.bytes[..f.len], format!("{n},").as_bytes());
         }
     }
 

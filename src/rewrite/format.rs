@@ -231,7 +231,7 @@ impl Layout {
         let int_len = if self.bare_point && int == 0 && decimals > 0 {
             0
         } else {
-            int.checked_ilog10().map_or(1, |l| l as usize + 1)
+            digit_count(int)
         };
         let sign_len = usize::from(self.sign.is_some());
         let int_width = int_len.max(self.pad);
@@ -312,12 +312,40 @@ pub(crate) fn push_fixed(out: &mut String, v: f64, decimals: usize) -> Option<u6
 /// written) where the integer path does not cover `v` or `dst` is too short.
 pub(crate) fn write_fixed(dst: &mut [u8], v: f64, decimals: usize) -> Option<usize> {
     let n = fixed_digits(v, decimals)?;
-    let sign = (v < 0.0 && n != 0).then_some(b'-');
-    Layout {
-        sign,
-        ..Layout::PLAIN
+    // [`Layout::write`] for a sign alone, with fewer branches: the listing's figures.
+    let (int, frac) = match decimals {
+        3 => (n / 1_000, n % 1_000),
+        4 => (n / 10_000, n % 10_000),
+        _ => {
+            let p = *POW10_INT.get(decimals)?;
+            (n / p, n % p)
+        }
+    };
+    let sign = usize::from(v < 0.0 && n != 0);
+    let int_len = digit_count(int);
+    let int_end = sign + int_len;
+    let len = int_end + usize::from(decimals > 0) + decimals;
+    let dst = dst.get_mut(..len)?;
+    if sign == 1 {
+        dst[0] = b'-';
     }
-    .write(dst, n, decimals)
+    put_digits(&mut dst[sign..int_end], int);
+    if decimals > 0 {
+        dst[int_end] = b'.';
+        put_digits(&mut dst[int_end + 1..], frac);
+    }
+    Some(len)
+}
+
+/// The number of decimal digits of `x` (1 for 0).
+pub(crate) fn digit_count(x: u64) -> usize {
+    match x {
+        0..=9 => 1,
+        10..=99 => 2,
+        100..=999 => 3,
+        1_000..=9_999 => 4,
+        _ => x.ilog10() as usize + 1,
+    }
 }
 
 #[cfg(test)]
