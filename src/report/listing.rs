@@ -79,40 +79,27 @@ impl<const N: usize> Field<N> {
             self.long.extend_from_slice(text);
         }
     }
-
-    /// `lead` (a separator or nothing), then `v` with `decimals` decimals
-    /// ([`push_fixed`]), written in place where it fits.
-    fn set_fixed(&mut self, lead: &[u8], v: f64, decimals: usize) {
-        let k = lead.len();
-        if let Some(b) = self.bytes.get_mut(..k) {
-            b.copy_from_slice(lead);
-            if let Some(len) =
-                crate::rewrite::format::write_fixed(&mut self.bytes[k..], v, decimals)
-            {
-                self.len = k + len;
-                return;
-            }
-        }
-        let mut s = String::from_utf8_lossy(lead).into_owned();
-        push_fixed(&mut s, v, decimals);
-        self.set(s.as_bytes());
-    }
 }
 
 /// A whole number as decimal text and the comma after it, kept from row to row: the
-/// index counts up by one and the line stays or grows a little, so the text is mostly
-/// carried, not rewritten.
+/// index counts up by one and the line stays or grows by one, so the text is carried,
+/// not rewritten. The text of the number after the last is made ready at once, so the
+/// next row copies bytes written a row earlier (copying bytes just written one at a
+/// time would stall the copy until the writes are done).
 struct Decimal {
+    /// The number of `texts[now]`; `texts[1 - now]` is the text of the next number.
     value: Option<u64>,
+    now: usize,
     /// The digits and the comma, left-aligned: `u64::MAX` has 20 digits.
-    text: Field<24>,
+    texts: [Field<24>; 2],
 }
 
 impl Decimal {
     fn new() -> Decimal {
         Decimal {
             value: None,
-            text: Field::new(),
+            now: 0,
+            texts: [Field::new(), Field::new()],
         }
     }
 
@@ -121,64 +108,111 @@ impl Decimal {
         match self.value {
             Some(v) if v == n => {}
             Some(v) if v.checked_add(1) == Some(n) => {
-                // Add one: carry through the trailing nines; when all were nines, the
-                // number is a one and as many zeros, one digit longer.
-                let len = self.text.len;
-                let digits = &mut self.text.bytes[..len - 1];
-                let mut i = digits.len();
-                loop {
-                    if i == 0 {
-                        digits[0] = b'1';
-                        self.text.bytes[len - 1] = b'0';
-                        self.text.bytes[len] = b',';
-                        self.text.len += 1;
-                        break;
-                    }
-                    i -= 1;
-                    if digits[i] == b'9' {
-                        digits[i] = b'0';
-                    } else {
-                        digits[i] += 1;
-                        break;
-                    }
-                }
+                self.now = 1 - self.now;
+                self.value = Some(n);
+                self.prepare_next();
             }
             _ => {
+                let t = &mut self.texts[self.now];
                 let len = crate::rewrite::format::digit_count(n);
-                crate::rewrite::format::put_digits(&mut self.text.bytes[..len], n);
-                self.text.bytes[len] = b',';
-                self.text.len = len + 1;
+                crate::rewrite::format::put_digits(&mut t.bytes[..len], n);
+                t.bytes[len] = b',';
+                t.len = len + 1;
+                self.value = Some(n);
+                self.prepare_next();
             }
         }
-        self.value = Some(n);
-        &self.text
+        &self.texts[self.now]
+    }
+
+    /// Writes the text of the number after `value` into the other slot: the text of
+    /// `value` plus one, carried through the trailing nines (all nines: a one and as
+    /// many zeros, one digit longer). `u64::MAX` has no next; its slot is left.
+    fn prepare_next(&mut self) {
+        if self.value == Some(u64::MAX) {
+            return;
+        }
+        let [a, b] = &mut self.texts;
+        let (now, next) = if self.now == 0 { (a, b) } else { (b, a) };
+        next.bytes = now.bytes;
+        next.len = now.len;
+        let len = next.len;
+        let digits = &mut next.bytes[..len - 1];
+        let mut i = digits.len();
+        loop {
+            if i == 0 {
+                digits[0] = b'1';
+                next.bytes[len - 1] = b'0';
+                next.bytes[len] = b',';
+                next.len += 1;
+                break;
+            }
+            i -= 1;
+            if digits[i] == b'9' {
+                digits[i] = b'0';
+            } else {
+                digits[i] += 1;
+                break;
+            }
+        }
     }
 }
 
 /// A coordinate's text, kept from row to row: along a row of holes one of X and Y stays
-/// the same, and is then not formatted again.
+/// the same, and is then not formatted again but copied from where the last row has it.
+/// A changed value is formatted straight into the listing: a text formatted into a
+/// buffer of its own and copied at once would stall the copy until its byte-wide writes
+/// are done; the last row's bytes are long written.
 struct Figure {
     /// The value's bits and the decimals it was written with.
     key: Option<(u64, usize)>,
-    text: Field<32>,
+    /// Where its text (with the separator before it) is in the listing.
+    at: usize,
+    len: usize,
 }
 
 impl Figure {
     fn new() -> Figure {
         Figure {
             key: None,
-            text: Field::new(),
+            at: 0,
+            len: 0,
         }
     }
 
-    /// `lead`, then the text of `v` with `decimals` decimals ([`push_fixed`]).
-    fn of(&mut self, lead: &[u8], v: f64, decimals: usize) -> &Field<32> {
+    /// Appends `lead`, then `v` with `decimals` decimals ([`push_fixed`]).
+    fn put(&mut self, out: &mut Vec<u8>, lead: &[u8], v: f64, decimals: usize) {
         let key = Some((v.to_bits(), decimals));
-        if self.key != key {
-            self.text.set_fixed(lead, v, decimals);
-            self.key = key;
+        if self.key == key {
+            // A 16-byte window: the text and what follows it in its row, all written a
+            // row ago.
+            let window = out.get(self.at..self.at + 16);
+            match window.map(<[u8; 16]>::try_from) {
+                Some(Ok(w)) if self.len <= 16 => {
+                    let end = out.len();
+                    out.extend_from_slice(&w);
+                    out.truncate(end + self.len);
+                }
+                _ => out.extend_from_within(self.at..self.at + self.len),
+            }
+            return;
         }
-        &self.text
+        let at = out.len();
+        out.extend_from_slice(lead);
+        let k = out.len();
+        out.extend_from_slice(&[0; 32]);
+        match crate::rewrite::format::write_fixed(&mut out[k..], v, decimals) {
+            Some(len) => out.truncate(k + len),
+            None => {
+                out.truncate(k);
+                let mut s = String::new();
+                push_fixed(&mut s, v, decimals);
+                out.extend_from_slice(s.as_bytes());
+            }
+        }
+        self.key = key;
+        self.at = at;
+        self.len = out.len() - at;
     }
 }
 
@@ -245,7 +279,9 @@ impl<'d> CsvRows<'d> {
 
     /// Appends the row of `h`: six fields, each with its separators.
     fn row(&mut self, h: &DrillPoint) {
-        if self.cycle != Some(h.cycle) {
+        // Compared in place: a copy of the hole's cycle, just written field by field,
+        // would wait for those writes.
+        if self.cycle.as_ref() != Some(&h.cycle) {
             let mut name = self.names.of(h.cycle).as_bytes().to_vec();
             name.push(b',');
             self.name.set(&name);
@@ -271,8 +307,8 @@ impl<'d> CsvRows<'d> {
         put(out, self.index.of(h.index as u64));
         put(out, self.line.of(u64::from(h.line)));
         put(out, &self.name);
-        put(out, self.x.of(b"", h.x, decimals));
-        put(out, self.y.of(b",", h.y, decimals));
+        self.x.put(out, b"", h.x, decimals);
+        self.y.put(out, b",", h.y, decimals);
         put(out, &self.tail.text);
     }
 }
