@@ -288,8 +288,13 @@ impl<'d> CsvRows<'d> {
             self.cycle = Some(h.cycle);
         }
         let decimals = h.units.min_decimals();
-        let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
-        if self.tail.key != key {
+        // Field by field with early exits: one wide load of Z and R together would wait
+        // for the interpreter's two writes of them.
+        let same = self.tail.key.is_some_and(|(z, r, units, inherited)| {
+            z == h.z.to_bits() && r == h.r.to_bits() && units == h.units && inherited == h.inherited
+        });
+        if !same {
+            let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
             let mut t = String::new();
             for v in [h.z, h.r] {
                 t.push(',');

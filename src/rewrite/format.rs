@@ -216,22 +216,17 @@ impl Layout {
         point: false,
     };
 
-    /// Writes `n` / 10^`decimals` (`decimals` ≤ 19) from the start of `dst`; returns its
-    /// length, or `None` (nothing written) when `dst` is too short.
+    /// Writes `n` / 10^`decimals` from the start of `dst`; returns its length, or `None`
+    /// (nothing written) when `dst` is too short. The lengths come from the digit count
+    /// and the integer part from writing the decimals: no division by a power of ten
+    /// that is not a constant.
     pub(crate) fn write(self, dst: &mut [u8], n: u64, decimals: usize) -> Option<usize> {
-        // Constant divisors for the decimals of millimetres and inches.
-        let (int, frac) = match decimals {
-            3 => (n / 1_000, n % 1_000),
-            4 => (n / 10_000, n % 10_000),
-            _ => {
-                let p = *POW10_INT.get(decimals)?;
-                (n / p, n % p)
-            }
-        };
-        let int_len = if self.bare_point && int == 0 && decimals > 0 {
+        let total = digit_count(n);
+        let int_zero = n == 0 || total <= decimals;
+        let int_len = if self.bare_point && int_zero && decimals > 0 {
             0
         } else {
-            digit_count(int)
+            total.saturating_sub(decimals).max(1)
         };
         let sign_len = usize::from(self.sign.is_some());
         let int_width = int_len.max(self.pad);
@@ -246,18 +241,18 @@ impl Layout {
             *b = b'0';
         }
         let int_end = sign_len + int_width;
-        put_digits(&mut dst[int_end - int_len..int_end], int);
         if point {
             dst[int_end] = b'.';
         }
-        put_digits(&mut dst[len - decimals..], frac);
+        let int = put_digits(&mut dst[len - decimals..], n);
+        put_digits(&mut dst[int_end - int_len..int_end], int);
         Some(len)
     }
 }
 
 /// Writes the last `dst.len()` decimal digits of `x` into `dst` (zero-padded), two at a
-/// time.
-pub(crate) fn put_digits(dst: &mut [u8], mut x: u64) {
+/// time; returns the digits before them (`x` / 10^`dst.len()`).
+pub(crate) fn put_digits(dst: &mut [u8], mut x: u64) -> u64 {
     let mut end = dst.len();
     while end >= 2 {
         let r = (x % 100) as usize * 2;
@@ -267,7 +262,9 @@ pub(crate) fn put_digits(dst: &mut [u8], mut x: u64) {
     }
     if end == 1 {
         dst[0] = b'0' + (x % 10) as u8;
+        x /= 10;
     }
+    x
 }
 
 /// Appends ASCII `bytes` to `out`.
@@ -312,28 +309,24 @@ pub(crate) fn push_fixed(out: &mut String, v: f64, decimals: usize) -> Option<u6
 /// written) where the integer path does not cover `v` or `dst` is too short.
 pub(crate) fn write_fixed(dst: &mut [u8], v: f64, decimals: usize) -> Option<usize> {
     let n = fixed_digits(v, decimals)?;
-    // [`Layout::write`] for a sign alone, with fewer branches: the listing's figures.
-    let (int, frac) = match decimals {
-        3 => (n / 1_000, n % 1_000),
-        4 => (n / 10_000, n % 10_000),
-        _ => {
-            let p = *POW10_INT.get(decimals)?;
-            (n / p, n % p)
-        }
-    };
+    // [`Layout::write`] for a sign alone, with fewer branches (the listing's figures),
+    // and no division by a power of ten that is not a constant: the lengths come from
+    // the digit count, the integer part from writing the decimals.
     let sign = usize::from(v < 0.0 && n != 0);
-    let int_len = digit_count(int);
+    let int_len = digit_count(n).saturating_sub(decimals).max(1);
     let int_end = sign + int_len;
     let len = int_end + usize::from(decimals > 0) + decimals;
     let dst = dst.get_mut(..len)?;
     if sign == 1 {
         dst[0] = b'-';
     }
-    put_digits(&mut dst[sign..int_end], int);
-    if decimals > 0 {
+    let int = if decimals > 0 {
         dst[int_end] = b'.';
-        put_digits(&mut dst[int_end + 1..], frac);
-    }
+        put_digits(&mut dst[int_end + 1..], n)
+    } else {
+        n
+    };
+    put_digits(&mut dst[sign..int_end], int);
     Some(len)
 }
 
@@ -344,6 +337,10 @@ pub(crate) fn digit_count(x: u64) -> usize {
         10..=99 => 2,
         100..=999 => 3,
         1_000..=9_999 => 4,
+        10_000..=99_999 => 5,
+        100_000..=999_999 => 6,
+        1_000_000..=9_999_999 => 7,
+        10_000_000..=99_999_999 => 8,
         _ => x.ilog10() as usize + 1,
     }
 }
