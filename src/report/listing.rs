@@ -181,7 +181,7 @@ impl Figure {
     }
 
     /// Appends `lead`, then `v` with `decimals` decimals ([`push_fixed`]).
-    fn put(&mut self, out: &mut Vec<u8>, lead: &[u8], v: f64, decimals: usize) {
+    fn put(&mut self, out: &mut Vec<u8>, memo: &mut Memo, lead: &[u8], v: f64, decimals: usize) {
         let key = Some((v.to_bits(), decimals));
         if self.key == key {
             // A 16-byte window: the text and what follows it in its row, all written a
@@ -200,19 +200,132 @@ impl Figure {
         let at = out.len();
         out.extend_from_slice(lead);
         let k = out.len();
-        out.extend_from_slice(&[0; 32]);
-        match crate::rewrite::format::write_fixed(&mut out[k..], v, decimals) {
-            Some(len) => out.truncate(k + len),
-            None => {
-                out.truncate(k);
-                let mut s = String::new();
-                push_fixed(&mut s, v, decimals);
-                out.extend_from_slice(s.as_bytes());
+        let set = Memo::set(v, decimals);
+        if let Some(known) = memo.get(set, v, decimals) {
+            // Straight from the slot: a copy through a local would wait for its writes.
+            out.extend_from_slice(&known.text);
+            out.truncate(k + usize::from(known.len));
+        } else {
+            out.extend_from_slice(&[0; 32]);
+            match crate::rewrite::format::write_fixed(&mut out[k..], v, decimals) {
+                Some(len) => {
+                    out.truncate(k + len);
+                    let free = memo.pending.iter_mut().find(|p| p.is_none());
+                    if let (true, Some(p)) = (len <= 22, free) {
+                        *p = Some(Pending {
+                            set,
+                            bits: v.to_bits(),
+                            decimals,
+                            at: k,
+                            len,
+                        });
+                    }
+                }
+                None => {
+                    out.truncate(k);
+                    let mut s = String::new();
+                    push_fixed(&mut s, v, decimals);
+                    out.extend_from_slice(s.as_bytes());
+                }
             }
         }
         self.key = key;
         self.at = at;
         self.len = out.len() - at;
+    }
+}
+
+/// The texts of coordinates met before, by their bits: a grid of holes has as many X
+/// values as it has columns, and each comes back in every row. Two slots a set; a newly
+/// formatted text is filed at the start of the next row, copied from the listing then
+/// (bytes a row old: a copy of bytes just written one at a time would wait for them).
+struct Memo {
+    slots: Vec<Slot>,
+    /// The set, bits, decimals, place and length in the listing of the texts formatted
+    /// in the last row (at most 22 bytes each; X and Y).
+    pending: [Option<Pending>; 2],
+}
+
+/// A text to file: its set, the value's bits and decimals, its place and length in the
+/// listing.
+#[derive(Clone, Copy)]
+struct Pending {
+    set: usize,
+    bits: u64,
+    decimals: usize,
+    at: usize,
+    len: usize,
+}
+
+/// A coordinate's bits and decimals, and its text (`len` 0: empty).
+#[derive(Clone, Copy, Default)]
+struct Slot {
+    bits: u64,
+    decimals: u8,
+    len: u8,
+    text: [u8; 22],
+}
+
+impl Memo {
+    const SLOTS: usize = 4096;
+
+    fn new() -> Memo {
+        Memo {
+            slots: vec![Slot::default(); Memo::SLOTS],
+            pending: [None; 2],
+        }
+    }
+
+    /// The first slot of the set of `v` with `decimals` decimals.
+    fn set(v: f64, decimals: usize) -> usize {
+        let h = (v.to_bits() ^ decimals as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        (h >> 53) as usize * 2 % Memo::SLOTS
+    }
+
+    /// The text of `v` with `decimals` decimals, if it was filed.
+    fn get(&self, set: usize, v: f64, decimals: usize) -> Option<&Slot> {
+        self.slots[set..set + 2]
+            .iter()
+            .find(|s| s.len > 0 && s.bits == v.to_bits() && usize::from(s.decimals) == decimals)
+    }
+
+    /// Files the texts formatted in the row before.
+    fn file(&mut self, out: &[u8]) {
+        for i in 0..2 {
+            if let Some(p) = self.pending[i].take() {
+                self.file_one(out, p);
+            }
+        }
+    }
+
+    fn file_one(&mut self, out: &[u8], p: Pending) {
+        let Pending {
+            set,
+            bits,
+            decimals,
+            at,
+            len,
+        } = p;
+        let (Ok(short), Ok(d)) = (u8::try_from(len), u8::try_from(decimals)) else {
+            return;
+        };
+        // Two slots a set: the empty one, else the one the value's bits pick.
+        let slot = if self.slots[set].len == 0 {
+            set
+        } else if self.slots[set + 1].len == 0 {
+            set + 1
+        } else {
+            set + usize::from(bits & 64 != 0)
+        };
+        // Straight into the slot: a copy through a local would wait for its writes.
+        let s = &mut self.slots[slot];
+        match out.get(at..at + 22) {
+            Some(w) => s.text.copy_from_slice(w),
+            None => s.text[..len].copy_from_slice(&out[at..at + len]),
+        }
+        s.bits = bits;
+        s.decimals = d;
+        s.len = short;
     }
 }
 
@@ -250,6 +363,7 @@ pub(crate) struct CsvRows<'d> {
     line: Decimal,
     x: Figure,
     y: Figure,
+    memo: Memo,
 }
 
 impl<'d> CsvRows<'d> {
@@ -274,11 +388,13 @@ impl<'d> CsvRows<'d> {
             line: Decimal::new(),
             x: Figure::new(),
             y: Figure::new(),
+            memo: Memo::new(),
         }
     }
 
     /// Appends the row of `h`: six fields, each with its separators.
     fn row(&mut self, h: &DrillPoint) {
+        self.memo.file(&self.out);
         // Compared in place: a copy of the hole's cycle, just written field by field,
         // would wait for those writes.
         if self.cycle.as_ref() != Some(&h.cycle) {
@@ -312,8 +428,8 @@ impl<'d> CsvRows<'d> {
         put(out, self.index.of(h.index as u64));
         put(out, self.line.of(u64::from(h.line)));
         put(out, &self.name);
-        self.x.put(out, b"", h.x, decimals);
-        self.y.put(out, b",", h.y, decimals);
+        self.x.put(out, &mut self.memo, b"", h.x, decimals);
+        self.y.put(out, &mut self.memo, b",", h.y, decimals);
         put(out, &self.tail.text);
     }
 }
@@ -458,6 +574,19 @@ mod tests {
               X99999999999999999999. Y-18446744073709551.616\nX3.\nX4.\nG80\nM30\n",
         ));
         let mut long_rows = 0;
+        // A grid whose X values come back in every row (texts reused by their bits),
+        // with negative values and a column at X0.
+        let mut grid = String::from("G21 G90 G0 X0. Y0. Z50.\nG99 G81 X0. Y0. Z-5. R2. F100.\n");
+        for i in 1..600 {
+            grid.push_str(&format!(
+                "X{:.3} Y{:.3}\n",
+                (i % 37) as f64 * 0.899 - 9.0,
+                (i / 37) as f64 * 1.25
+            ));
+        }
+        grid.push_str("G80\nM30\n");
+        let grid = grid.into_bytes();
+        programs.push((Dialect::builtin("fanuc").unwrap(), &grid));
         for (d, src) in programs {
             let (collected, out) = interp::holes(src, &d);
             assert!(!out.has_errors(), "{:?}", out.diagnostics);
