@@ -333,7 +333,7 @@ impl Memo {
 /// it was written for: the bits of Z and R, the units and the inherited letters.
 struct Tail {
     key: Option<(u64, u64, Units, u8)>,
-    text: Field<96>,
+    text: Field<32>,
 }
 
 /// Appends the text of `f` to `out`: a short one as the whole `N`-byte buffer, a
