@@ -542,7 +542,7 @@ mod tests {
     #[test]
     fn the_integer_path_is_the_standard_formatter_for_sampled_f64s() {
         let styles = ["1.", "-.5", "+2", "007.5", "1.2500"].map(style);
-        let values = sample_values(250_000, 0x2545_F491_4F6C_DD1D);
+        let values = sample_values(400_000, 0x2545_F491_4F6C_DD1D);
         let mut covered = 0usize;
         for (i, &v) in values.iter().enumerate() {
             for d in [(i % 23), 3, 4] {
