@@ -449,8 +449,10 @@ impl Observer for CsvRows<'_> {
 pub fn csv(src: &[u8], d: &Dialect) -> (Vec<u8>, Outcome) {
     // Room for rows three times as long as the lines, so that the text is not copied as
     // it grows: the rows of continuation blocks like `X123.456 Y789.012` are.
-    // Untouched room costs no memory, and a longer listing grows as usual.
-    let mut rows = CsvRows::new(d, src.len() / 19 + 1);
+    // Untouched room costs no memory, and a longer listing grows as usual. At most 16M
+    // rows (under 1 GB) are asked for at once, so that a huge program is not refused
+    // room it may never need.
+    let mut rows = CsvRows::new(d, (src.len() / 19 + 1).min(1 << 24));
     let out = interp::run(src, d, &mut rows);
     (rows.out, out)
 }
