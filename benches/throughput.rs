@@ -6,7 +6,8 @@
 //! `parse` (the lossless token tree), `check` (what `holecomp check` does after reading
 //! the file: interpret with an observer that keeps nothing, render the diagnostics),
 //! `holes` (interpret and keep the drill points), `holes-csv` (`holes --format csv`: the
-//! CSV listing written as the holes are found, as the command does), `rewrite` (the identity rewrite: no patch, so
+//! CSV listing written as the holes are found, as the command does; the 1M listing's
+//! sha256 is checked once per child, outside the timed runs), `rewrite` (the identity rewrite: no patch, so
 //! number formatting is not measured) and `correct` (the 1000 x 1000 grid of
 //! `benches/support/grid.rs`, 5 mm pitch, four-corner bilinear sidecar, every hole moved:
 //! fit, rewrite, read-back and the `.diff` report; its input is the grid program, about
@@ -55,6 +56,9 @@ const GRID: usize = 1000;
 /// 3 lines of context, no colour).
 const GRID_OUTPUT_SHA256: &str = "fc325c890c9bb6c563f688a0d3d07d491a90a70b9792cbf797617b0d6e43558e";
 const GRID_DIFF_SHA256: &str = "d5e5ea196edf0b8ea462b92a8387173e2e15b295a79aacada4398fd7ad76ead6";
+/// sha256 of the `holes --format csv` listing of the 1M-hole program, as holecomp wrote
+/// it before the listing's speed work (2026-12-15, 90a9446).
+const HOLES_CSV_SHA256: &str = "e16c53a63eee022c60c21b13f26045e551e3230e72da8fcf96920a4cbea69708";
 /// Hole counts of the scaling table.
 const SCALING: [usize; 3] = [10_000, 100_000, 1_000_000];
 
@@ -258,6 +262,15 @@ fn child(name: &str, holes: usize) {
     let peak = status_kb("VmHWM:").unwrap_or(0);
     if name == "correct" {
         check_grid(&src, &d);
+    }
+    if name == "holes-csv" && holes == HOLES {
+        // Outside the timed runs: the listing is byte for byte what it was.
+        let (text, _) = holecomp::report::listing::csv(&src, &d);
+        assert_eq!(
+            holecomp::correct::sha256(&text),
+            HOLES_CSV_SHA256,
+            "the 1M program's CSV listing changed"
+        );
     }
     println!(
         "RESULT {name} {} {best} {base} {peak} {check} {}",
