@@ -146,6 +146,7 @@ pub fn rewrite_into(
             half_unit(dialect, crate::units::Units::Mm),
             half_unit(dialect, crate::units::Units::Inch),
         ),
+        decimals: resolution::DecimalsMemo::new(),
     };
     let out = interp::run(src, dialect, &mut rw);
     let mut diagnostics = out.diagnostics;
@@ -228,11 +229,10 @@ impl Ctx {
             .find(|t| matches!(t.kind, TokenKind::Word | TokenKind::Ident | TokenKind::Args))
             .map_or(v.start, |t| t.end as usize);
         // Words are separated by spaces unless the block packs two or more words tightly.
-        let spaced = v
-            .tokens
-            .windows(2)
-            .any(|w| w[0].kind == TokenKind::Space && w[1].kind == TokenKind::Word)
-            || v.words.len() < 2;
+        let spaced = v.words.len() < 2
+            || v.tokens
+                .windows(2)
+                .any(|w| w[0].kind == TokenKind::Space && w[1].kind == TokenKind::Word);
         let lower = v
             .words
             .first()
@@ -337,6 +337,8 @@ struct Rewriter<'d, 'e, F> {
     newline: String,
     /// [`Rewriter::tol`] in mm and in inch, computed once.
     tol_mm_inch: (f64, f64),
+    /// [`resolution::decimals_of`] of the values in force [`Rewriter::same`] asks about.
+    decimals: resolution::DecimalsMemo,
 }
 
 const LETTERS: [u8; 4] = [b'X', b'Y', b'Z', b'R'];
@@ -359,7 +361,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Whether `target`, written at the controller's resolution, is the value `in_force`
     /// (the one rule of [`resolution::same_as_written`]).
     fn same(&self, target: f64, in_force: f64) -> bool {
-        resolution::same_as_written(target, in_force, self.dec())
+        resolution::same_as_written_by(target, in_force, self.dec(), |v, min| {
+            self.decimals.of(v, min)
+        })
     }
 
     /// Writes `value` into `slot`, or, when the block lacks the word, inserts it into
@@ -435,14 +439,15 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         w
     }
 
-    /// An empty writer for the same block as `w`.
-    fn another(&mut self, w: &Writer) -> Writer {
-        self.writer(w.spaced, w.lower, w.sibling)
+    /// An empty writer for the same block as `w`, for words a block rarely needs (a
+    /// cycle's R and Z): its buffer is allocated only if it writes.
+    fn another(&self, w: &Writer) -> Writer {
+        Writer::new(w.spaced, w.lower, w.sibling)
     }
 
     /// Keeps a used writer's buffer for the next.
     fn recycle(&mut self, mut w: Writer) {
-        if self.spare.len() < 8 {
+        if self.spare.len() < 8 && w.text.capacity() > 0 {
             w.text.clear();
             self.spare.push(w.text);
         }
