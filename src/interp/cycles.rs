@@ -1,7 +1,7 @@
 //! ISO canned cycles (G81..G89 and their kin): the cycle's modal data, the checks of a
 //! cycle block, and the holes of a cycle series with its K/L repeats.
 
-use super::state::{Emit, Interp};
+use super::state::{Emit, Interp, LeanCycle};
 use super::words::BlockWords;
 use super::{inherit, Block, CycleExec, CycleId, DrillPoint, Lossy, Motion, Word, MAX_REPEAT};
 use crate::dialect::{Code, CodeName, IncrementalR, ModeSwitch};
@@ -308,6 +308,91 @@ impl Interp<'_> {
             repeat,
             retract_r: self.st.retract_r,
             step,
+        })
+    }
+
+    /// The lean cycle the state is in now, for the blocks of X and Y alone that follow
+    /// (see [`Interp::cycle_lean`]): taken after every block that did not go that way.
+    pub(super) fn lean_cycle(&self) -> Option<LeanCycle> {
+        let st = &self.st;
+        let Motion::Cycle(code) = st.motion else {
+            return None;
+        };
+        if !self.lean_ways
+            || st.incremental
+            || st.plane != 0
+            || st.repeat_default != 1
+            || st.initial_level.is_none()
+            || (st.cycle_data_inc != st.incremental && self.d.mode_switch == ModeSwitch::Refuse)
+        {
+            return None;
+        }
+        let (Some(z), Some(r)) = (st.cycle_z, st.cycle_r) else {
+            return None;
+        };
+        // Refused by the general way, with its error.
+        if r < z {
+            return None;
+        }
+        Some(LeanCycle { code, z, r })
+    }
+
+    /// [`Interp::cycle`] for a block of coordinates alone without Z and R, in the lean
+    /// cycle `l` (the state [`Interp::lean_cycle`] found, which such blocks do not
+    /// change): the hole at the block's X and Y with the stored Z and R, as the general
+    /// way drills it. `None` (nothing changed) where X or Y is still unknown: the
+    /// general way says so.
+    #[inline]
+    pub(super) fn cycle_lean(
+        &mut self,
+        b: &Block<'_>,
+        bw: &BlockWords,
+        l: LeanCycle,
+        holes: &mut Vec<DrillPoint>,
+    ) -> Option<CycleExec> {
+        let pos = self.st.pos;
+        let (Some(x), Some(y)) = (
+            b.value(bw.axis[0]).or(pos[0]),
+            b.value(bw.axis[1]).or(pos[1]),
+        ) else {
+            return None;
+        };
+        // The general way adds the (zero) step of the repeat: `-0.` becomes `0.` there.
+        let (x, y) = (x + 0.0, y + 0.0);
+        let mut inherited = inherit::Z | inherit::R;
+        if bw.axis[0].is_none() {
+            inherited |= inherit::X;
+        }
+        if bw.axis[1].is_none() {
+            inherited |= inherit::Y;
+        }
+        let at = Emit {
+            start: b.start,
+            line: b.line,
+            cycle: CycleId::G(l.code),
+            inherited,
+            repeat: 0,
+        };
+        self.emit(holes, at, [x, y, l.z, l.r]);
+        let old = pos[2].map(|z| z.max(l.r));
+        let clear = if self.st.retract_r {
+            Some(l.r)
+        } else {
+            match self.d.incremental_r {
+                IncrementalR::BlockStart => old,
+                IncrementalR::InitialLevel => self.st.initial_level.map(|z| z.max(l.r)).or(old),
+            }
+        };
+        self.st.pos = [Some(x), Some(y), clear];
+        Some(CycleExec {
+            code: l.code,
+            series_start: false,
+            r: l.r,
+            z: l.z,
+            r_base: 0.0,
+            repeat: 1,
+            retract_r: self.st.retract_r,
+            step: [0.0, 0.0],
         })
     }
 }

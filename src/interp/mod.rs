@@ -428,12 +428,15 @@ struct Ways {
     /// `coordinates_only` takes the word buffer's notes, and `check_cycle_words` is
     /// skipped for such a block, where the dialect allows (else each word is asked).
     notes: bool,
+    /// Blocks of X and Y alone in a canned cycle drill by `Interp::cycle_lean`.
+    lean: bool,
 }
 
 impl Ways {
     const FAST: Ways = Ways {
         coordinates: true,
         notes: true,
+        lean: true,
     };
 }
 
@@ -443,6 +446,7 @@ fn run_with<O: Observer>(src: &[u8], dialect: &Dialect, obs: &mut O, ways: Ways)
     it.sort_fast = ways.coordinates;
     it.plain_letters &= ways.notes;
     it.plain_cycle_words &= ways.notes;
+    it.lean_ways = ways.lean;
     let mut buf = Buffers {
         tokens: Vec::with_capacity(32),
         words: WordBuf {
@@ -575,6 +579,13 @@ impl Interp<'_> {
         // The usual block (coordinates alone) is sorted without the general checks.
         let mut bw = BlockWords::default();
         let plain = self.coordinates_only(buf.kinds, &buf.words, &mut bw);
+        // A block of X and Y alone drills in the lean cycle, if the state is in one;
+        // after any other block the state is asked again.
+        let lean = self
+            .lean
+            .take()
+            .filter(|_| plain && bw.axis[2].is_none() && bw.r_word.is_none());
+        let mut leaned = false;
         if !plain {
             let assignment = buf.kinds.has(TokenKind::Assign);
             // The lexer put each word with its value in `buf.words` already.
@@ -616,11 +627,15 @@ impl Interp<'_> {
         let mut in_hole = false;
         if let Motion::Cycle(code) = self.st.motion {
             if bw.has_cycle_code() || bw.has_axis() {
-                cycle_exec = if self.cycle_refused(&b, &bw, code) {
-                    None
-                } else {
-                    self.cycle(&b, &bw, code, holes)
-                };
+                cycle_exec = lean.and_then(|l| self.cycle_lean(&b, &bw, l, holes));
+                leaned = cycle_exec.is_some();
+                if !leaned {
+                    cycle_exec = if self.cycle_refused(&b, &bw, code) {
+                        None
+                    } else {
+                        self.cycle(&b, &bw, code, holes)
+                    };
+                }
                 if cycle_exec.is_some() {
                     motion_done = Some(self.st.motion);
                 }
@@ -689,6 +704,7 @@ impl Interp<'_> {
         if bw.end_after {
             self.ended = true;
         }
+        self.lean = if leaned { lean } else { self.lean_cycle() };
     }
 
     /// A block whose first token is `%` (at `r`). Only `%` alone (plus spaces) is the

@@ -124,6 +124,25 @@ pub(super) struct Interp<'d> {
     /// X, Y, Z, R and N all mean something on a canned-cycle block of the dialect
     /// (`check_cycle_words` finds nothing to say about a block of coordinates alone).
     pub plain_cycle_words: bool,
+    /// The canned cycle a block of X and Y alone drills by [`Interp::cycle_lean`], as
+    /// the state after the last block that was not such a block left it (`None`: the
+    /// general way).
+    pub lean: Option<LeanCycle>,
+    /// [`Interp::lean`] is kept (false only in the test that compares it with the
+    /// general way).
+    pub lean_ways: bool,
+}
+
+/// What every hole of a modal canned cycle shares while blocks of X and Y alone follow
+/// each other: absolute (G90), in G17, no repeat count, the series under way, with its
+/// Z and R stored and R above Z.
+#[derive(Clone, Copy)]
+pub(super) struct LeanCycle {
+    pub code: crate::dialect::Code,
+    /// The stored hole bottom, absolute.
+    pub z: f64,
+    /// The stored R plane, absolute.
+    pub r: f64,
 }
 
 impl<'d> Interp<'d> {
@@ -146,6 +165,8 @@ impl<'d> Interp<'d> {
                 .iter()
                 .all(|&l| d.letters[l as usize] && d.repeat_word != Some(l)),
             plain_cycle_words: b"XYZRN".iter().all(|&l| d.cycle_words[l as usize]),
+            lean: None,
+            lean_ways: true,
         }
     }
 

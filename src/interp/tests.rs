@@ -360,6 +360,8 @@ fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
         "MCALL",
         "X1.2.3",
         "&",
+        "X-0.",
+        "Y-0.",
     ];
     let dialects: Vec<Dialect> = ["fanuc", "linuxcnc", "haas", "sinumerik"]
         .iter()
@@ -387,12 +389,14 @@ fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
         let general_way = Ways {
             coordinates: false,
             notes: false,
+            lean: false,
         };
         // The word buffer's notes, and without them each word asked (as for a dialect
         // that does not take X, Y, Z, R and N as they stand).
         let word_by_word = Ways {
             coordinates: true,
             notes: false,
+            lean: true,
         };
         let mut general = Seen::<true>::default();
         let b = run_with(src.as_bytes(), d, &mut general, general_way);
@@ -419,4 +423,121 @@ fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
     }
     // The comparison is worth something only if many blocks took the fast way.
     assert!(fast_blocks > 1500, "{fast_blocks}");
+}
+
+/// Blocks of X and Y alone in a canned cycle, drilled by `Interp::cycle_lean`, give
+/// every observer and every outcome what the general way gives: on random cycle series
+/// (absolute and incremental, G98/G99, repeat words, units, planes, mode switches, Z and
+/// R restated, unknown positions, other motions) in every word-address dialect.
+#[test]
+fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
+    let starts = [
+        "G81 X1. Y2. Z-5. R2.",
+        "G99 G83 Z-8. R1. Q2.",
+        "G98 G82 X3. Z-4. R3. P100",
+        "G91 G81 X1. Z-5. R-2.",
+        "G91 G81 X1. Z-1. R-10.",
+        "G81 Z-5. R2. K2",
+        "G73 X1. Y1. Z2. R1.",
+        "G81 X0 Y0 Z-1. R0",
+        "G84 Z-6. R4.",
+        "G85 Z-6.",
+        "G81 R2.",
+    ];
+    let others = [
+        "G90",
+        "G91",
+        "G98",
+        "G99",
+        "G20",
+        "G21",
+        "G18",
+        "G17",
+        "G80",
+        "G0 X5. Y5.",
+        "G0 Z20.",
+        "G28 Z0",
+        "Z-7.",
+        "R3.",
+        "Z-2. R1.",
+        "K3",
+        "L2",
+        "X4. K0",
+        "F0",
+        "F100.",
+        "(c)",
+        "N5",
+        "M30",
+        "X#1",
+        "#1=2",
+        "G53 X1.",
+        "G81",
+        "G83 Z-9. R1. Q1.",
+        "X1.2.3",
+    ];
+    let coordinates = ["X", "Y", "X- Y", "Y- X", "x", "X-0.", "Y-0.", "N7 X"];
+    let dialects: Vec<Dialect> = ["fanuc", "linuxcnc", "haas", "sinumerik"]
+        .iter()
+        .map(|n| d(n))
+        .collect();
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut xy_blocks = 0;
+    for case in 0..3000 {
+        let mut src = String::from("G21 G90 G17 G0 X0. Y0. Z50.\n");
+        if next() % 8 == 0 {
+            src = String::from("G21 G90 G17\n");
+        }
+        src.push_str(starts[(next() % starts.len() as u64) as usize]);
+        src.push('\n');
+        for _ in 0..(next() % 16) {
+            if next() % 3 == 0 {
+                src.push_str(others[(next() % others.len() as u64) as usize]);
+            } else {
+                let c = coordinates[(next() % coordinates.len() as u64) as usize];
+                let v = |n: u64| format!("{}.{}", n % 50, n % 7);
+                let line = match c {
+                    "X" | "Y" | "x" => format!("{c}{}", v(next())),
+                    "X- Y" => format!("X-{} Y{}", v(next()), v(next())),
+                    "Y- X" => format!("Y-{} X{}", v(next()), v(next())),
+                    "N7 X" => format!("N7 X{} Y{}", v(next()), v(next())),
+                    other => other.to_string(),
+                };
+                src.push_str(&line);
+                xy_blocks += 1;
+            }
+            src.push('\n');
+        }
+        let d = &dialects[case % dialects.len()];
+        let general_way = Ways {
+            coordinates: false,
+            notes: false,
+            lean: false,
+        };
+        let mut general = Seen::<true>::default();
+        let b = run_with(src.as_bytes(), d, &mut general, general_way);
+        let word_by_word = Ways {
+            coordinates: true,
+            notes: false,
+            lean: true,
+        };
+        for ways in [Ways::FAST, word_by_word] {
+            let mut fast = Seen::<true>::default();
+            let a = run_with(src.as_bytes(), d, &mut fast, ways);
+            assert_eq!(fast.0, general.0, "{src}");
+            assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+        }
+        let mut general = Seen::<false>::default();
+        run_with(src.as_bytes(), d, &mut general, general_way);
+        let mut fast = Seen::<false>::default();
+        let a = run_with(src.as_bytes(), d, &mut fast, Ways::FAST);
+        assert_eq!(fast.0, general.0, "{src}");
+        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+    }
+    assert!(xy_blocks > 10_000, "{xy_blocks}");
 }
