@@ -583,10 +583,10 @@ impl Interp<'_> {
         // after any other block the state is asked again.
         let lean = self
             .lean
-            .take()
             .filter(|_| plain && bw.axis[2].is_none() && bw.r_word.is_none());
         let mut leaned = false;
         if !plain {
+            self.lean = None;
             let assignment = buf.kinds.has(TokenKind::Assign);
             // The lexer put each word with its value in `buf.words` already.
             let calls = self.gather(src, tokens, buf.kinds, &buf.words.list, assignment);
@@ -704,7 +704,9 @@ impl Interp<'_> {
         if bw.end_after {
             self.ended = true;
         }
-        self.lean = if leaned { lean } else { self.lean_cycle() };
+        if !leaned {
+            self.lean = self.lean_cycle();
+        }
     }
 
     /// A block whose first token is `%` (at `r`). Only `%` alone (plus spaces) is the

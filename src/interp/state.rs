@@ -177,6 +177,7 @@ impl<'d> Interp<'d> {
 
     /// A hole drilled by the block at `start`, in the units in force; past
     /// `Dialect::max_holes` it is only counted. `p` is X, Y, Z (bottom) and R.
+    #[inline]
     pub(super) fn emit(&mut self, holes: &mut Vec<DrillPoint>, at: Emit, p: [f64; 4]) {
         if self.holes_emitted >= self.d.max_holes {
             self.over_limit += 1;
