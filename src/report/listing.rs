@@ -52,96 +52,300 @@ impl CycleNames<'_> {
     }
 }
 
-/// A whole number as decimal text, kept from row to row: the index counts up by one and
-/// the line stays or grows a little, so the text is mostly carried, not rewritten.
+/// A text of at most `N` bytes in a fixed array, so that it is copied into a row with one
+/// fixed-size move; a longer one (a long call name) is kept in `long`.
+#[derive(Clone)]
+struct Field<const N: usize> {
+    bytes: [u8; N],
+    len: usize,
+    long: Vec<u8>,
+}
+
+impl<const N: usize> Field<N> {
+    fn new() -> Field<N> {
+        Field {
+            bytes: [0; N],
+            len: 0,
+            long: Vec::new(),
+        }
+    }
+
+    fn set(&mut self, text: &[u8]) {
+        self.len = text.len();
+        if let Some(b) = self.bytes.get_mut(..text.len()) {
+            b.copy_from_slice(text);
+        } else {
+            self.long.clear();
+            self.long.extend_from_slice(text);
+        }
+    }
+}
+
+/// A whole number as decimal text and the comma after it, kept from row to row: the
+/// index counts up by one and the line stays or grows by one, so the text is carried,
+/// not rewritten. The text of the number after the last is made ready at once, so the
+/// next row copies bytes written a row earlier (copying bytes just written one at a
+/// time would stall the copy until the writes are done).
 struct Decimal {
+    /// The number of `texts[now]`; `texts[1 - now]` is the text of the next number.
     value: Option<u64>,
-    /// The digits, right-aligned; the text is `digits[start..]`.
-    digits: [u8; 20],
-    start: usize,
+    now: usize,
+    /// The digits and the comma, left-aligned: `u64::MAX` has 20 digits.
+    texts: [Field<24>; 2],
 }
 
 impl Decimal {
     fn new() -> Decimal {
         Decimal {
             value: None,
-            digits: [b'0'; 20],
-            start: 20,
+            now: 0,
+            texts: [Field::new(), Field::new()],
         }
     }
 
-    /// The text of `n`.
-    fn of(&mut self, n: u64) -> &str {
+    /// The text of `n` and a comma.
+    fn of(&mut self, n: u64) -> &Field<24> {
         match self.value {
             Some(v) if v == n => {}
             Some(v) if v.checked_add(1) == Some(n) => {
-                // Add one: carry through the trailing nines, into a new leading digit
-                // when all were nines (the bytes before `start` are left from longer
-                // numbers, not zeros). `v` < u64::MAX, so it is never twenty nines.
-                let mut i = self.digits.len();
-                loop {
-                    i -= 1;
-                    if i < self.start {
-                        self.digits[i] = b'1';
-                        self.start = i;
-                        break;
-                    }
-                    if self.digits[i] == b'9' {
-                        self.digits[i] = b'0';
-                    } else {
-                        self.digits[i] += 1;
-                        break;
-                    }
-                }
+                self.now = 1 - self.now;
+                self.value = Some(n);
+                self.prepare_next();
             }
             _ => {
-                let mut m = n;
-                let mut i = self.digits.len();
-                loop {
-                    i -= 1;
-                    self.digits[i] = b'0' + (m % 10) as u8;
-                    m /= 10;
-                    if m == 0 {
-                        break;
-                    }
-                }
-                self.start = i;
+                let t = &mut self.texts[self.now];
+                let len = crate::rewrite::format::digit_count(n);
+                crate::rewrite::format::put_digits(&mut t.bytes[..len], n);
+                t.bytes[len] = b',';
+                t.len = len + 1;
+                self.value = Some(n);
+                self.prepare_next();
             }
         }
-        self.value = Some(n);
-        // ASCII digits are always UTF-8.
-        std::str::from_utf8(&self.digits[self.start..]).unwrap_or_default()
+        &self.texts[self.now]
+    }
+
+    /// Writes the text of the number after `value` into the other slot: the text of
+    /// `value` plus one, carried through the trailing nines (all nines: a one and as
+    /// many zeros, one digit longer). `u64::MAX` has no next; its slot is left.
+    fn prepare_next(&mut self) {
+        if self.value == Some(u64::MAX) {
+            return;
+        }
+        let [a, b] = &mut self.texts;
+        let (now, next) = if self.now == 0 { (a, b) } else { (b, a) };
+        next.bytes = now.bytes;
+        next.len = now.len;
+        let len = next.len;
+        let digits = &mut next.bytes[..len - 1];
+        let mut i = digits.len();
+        loop {
+            if i == 0 {
+                digits[0] = b'1';
+                next.bytes[len - 1] = b'0';
+                next.bytes[len] = b',';
+                next.len += 1;
+                break;
+            }
+            i -= 1;
+            if digits[i] == b'9' {
+                digits[i] = b'0';
+            } else {
+                digits[i] += 1;
+                break;
+            }
+        }
     }
 }
 
 /// A coordinate's text, kept from row to row: along a row of holes one of X and Y stays
-/// the same, and is then not formatted again.
-#[derive(Default)]
+/// the same, and is then not formatted again but copied from where the last row has it.
+/// A changed value is formatted straight into the listing: a text formatted into a
+/// buffer of its own and copied at once would stall the copy until its byte-wide writes
+/// are done; the last row's bytes are long written.
 struct Figure {
     /// The value's bits and the decimals it was written with.
     key: Option<(u64, usize)>,
-    text: String,
+    /// Where its text (with the separator before it) is in the listing.
+    at: usize,
+    len: usize,
 }
 
 impl Figure {
-    /// The text of `v` with `decimals` decimals ([`push_fixed`]).
-    fn of(&mut self, v: f64, decimals: usize) -> &str {
-        let key = Some((v.to_bits(), decimals));
-        if self.key != key {
-            self.text.clear();
-            push_fixed(&mut self.text, v, decimals);
-            self.key = key;
+    fn new() -> Figure {
+        Figure {
+            key: None,
+            at: 0,
+            len: 0,
         }
-        &self.text
+    }
+
+    /// Appends `lead`, then `v` with `decimals` decimals ([`push_fixed`]).
+    fn put(&mut self, out: &mut Vec<u8>, memo: &mut Memo, lead: &[u8], v: f64, decimals: usize) {
+        let key = Some((v.to_bits(), decimals));
+        if self.key == key {
+            // A 16-byte window: the text and what follows it in its row, all written a
+            // row ago.
+            let window = out.get(self.at..self.at + 16);
+            match window.map(<[u8; 16]>::try_from) {
+                Some(Ok(w)) if self.len <= 16 => {
+                    let end = out.len();
+                    out.extend_from_slice(&w);
+                    out.truncate(end + self.len);
+                }
+                _ => out.extend_from_within(self.at..self.at + self.len),
+            }
+            return;
+        }
+        let at = out.len();
+        out.extend_from_slice(lead);
+        let k = out.len();
+        let set = Memo::set(v, decimals);
+        if let Some(known) = memo.get(set, v, decimals) {
+            // Straight from the slot: a copy through a local would wait for its writes.
+            out.extend_from_slice(&known.text);
+            out.truncate(k + usize::from(known.len));
+        } else {
+            out.extend_from_slice(&[0; 32]);
+            match crate::rewrite::format::write_fixed(&mut out[k..], v, decimals) {
+                Some(len) => {
+                    out.truncate(k + len);
+                    let free = memo.pending.iter_mut().find(|p| p.is_none());
+                    if let (true, Some(p)) = (len <= 22, free) {
+                        *p = Some(Pending {
+                            set,
+                            bits: v.to_bits(),
+                            decimals,
+                            at: k,
+                            len,
+                        });
+                    }
+                }
+                None => {
+                    out.truncate(k);
+                    let mut s = String::new();
+                    push_fixed(&mut s, v, decimals);
+                    out.extend_from_slice(s.as_bytes());
+                }
+            }
+        }
+        self.key = key;
+        self.at = at;
+        self.len = out.len() - at;
+    }
+}
+
+/// The texts of coordinates met before, by their bits: a grid of holes has as many X
+/// values as it has columns, and each comes back in every row. Two slots a set; a newly
+/// formatted text is filed at the start of the next row, copied from the listing then
+/// (bytes a row old: a copy of bytes just written one at a time would wait for them).
+struct Memo {
+    slots: Vec<Slot>,
+    /// The set, bits, decimals, place and length in the listing of the texts formatted
+    /// in the last row (at most 22 bytes each; X and Y).
+    pending: [Option<Pending>; 2],
+}
+
+/// A text to file: its set, the value's bits and decimals, its place and length in the
+/// listing.
+#[derive(Clone, Copy)]
+struct Pending {
+    set: usize,
+    bits: u64,
+    decimals: usize,
+    at: usize,
+    len: usize,
+}
+
+/// A coordinate's bits and decimals, and its text (`len` 0: empty).
+#[derive(Clone, Copy, Default)]
+struct Slot {
+    bits: u64,
+    decimals: u8,
+    len: u8,
+    text: [u8; 22],
+}
+
+impl Memo {
+    const SLOTS: usize = 4096;
+
+    fn new() -> Memo {
+        Memo {
+            slots: vec![Slot::default(); Memo::SLOTS],
+            pending: [None; 2],
+        }
+    }
+
+    /// The first slot of the set of `v` with `decimals` decimals.
+    fn set(v: f64, decimals: usize) -> usize {
+        let h = (v.to_bits() ^ decimals as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        (h >> 53) as usize * 2 % Memo::SLOTS
+    }
+
+    /// The text of `v` with `decimals` decimals, if it was filed.
+    fn get(&self, set: usize, v: f64, decimals: usize) -> Option<&Slot> {
+        self.slots[set..set + 2]
+            .iter()
+            .find(|s| s.len > 0 && s.bits == v.to_bits() && usize::from(s.decimals) == decimals)
+    }
+
+    /// Files the texts formatted in the row before.
+    fn file(&mut self, out: &[u8]) {
+        for i in 0..2 {
+            if let Some(p) = self.pending[i].take() {
+                self.file_one(out, p);
+            }
+        }
+    }
+
+    fn file_one(&mut self, out: &[u8], p: Pending) {
+        let Pending {
+            set,
+            bits,
+            decimals,
+            at,
+            len,
+        } = p;
+        let (Ok(short), Ok(d)) = (u8::try_from(len), u8::try_from(decimals)) else {
+            return;
+        };
+        // Two slots a set: the empty one, else the one the value's bits pick.
+        let slot = if self.slots[set].len == 0 {
+            set
+        } else if self.slots[set + 1].len == 0 {
+            set + 1
+        } else {
+            set + usize::from(bits & 64 != 0)
+        };
+        // Straight into the slot: a copy through a local would wait for its writes.
+        let s = &mut self.slots[slot];
+        match out.get(at..at + 22) {
+            Some(w) => s.text.copy_from_slice(w),
+            None => s.text[..len].copy_from_slice(&out[at..at + len]),
+        }
+        s.bits = bits;
+        s.decimals = d;
+        s.len = short;
     }
 }
 
 /// The end of the last row written (`,z,r,units,inherited` and the line end), with what
 /// it was written for: the bits of Z and R, the units and the inherited letters.
-#[derive(Default)]
 struct Tail {
     key: Option<(u64, u64, Units, u8)>,
-    text: String,
+    text: Field<32>,
+}
+
+/// Appends the text of `f` to `out`: a short one as the whole `N`-byte buffer, a
+/// fixed-size move, and then the bytes after its text dropped again.
+fn put<const N: usize>(out: &mut Vec<u8>, f: &Field<N>) {
+    if f.len <= N {
+        let at = out.len();
+        out.extend_from_slice(&f.bytes);
+        out.truncate(at + f.len);
+    } else {
+        out.extend_from_slice(&f.long);
+    }
 }
 
 /// The CSV listing, written row by row as the holes are found: every figure in place,
@@ -150,63 +354,83 @@ struct Tail {
 /// series).
 pub(crate) struct CsvRows<'d> {
     names: CycleNames<'d>,
-    out: String,
-    last: Tail,
+    /// The cycle of the last row, and its name and a comma.
+    cycle: Option<CycleId>,
+    name: Field<32>,
+    out: Vec<u8>,
+    tail: Tail,
     index: Decimal,
     line: Decimal,
     x: Figure,
     y: Figure,
+    memo: Memo,
 }
 
 impl<'d> CsvRows<'d> {
     /// The header alone, with room for `rows` rows.
     fn new(d: &'d Dialect, rows: usize) -> CsvRows<'d> {
         // About 50 bytes a row.
-        let mut out = String::with_capacity(64 + rows * 56);
-        out.push_str("index,line,cycle,x,y,z,r,units,inherited\n");
+        let mut out = Vec::with_capacity(64 + rows * 56);
+        out.extend_from_slice(b"index,line,cycle,x,y,z,r,units,inherited\n");
         CsvRows {
             names: CycleNames {
                 d,
                 known: Vec::new(),
             },
+            cycle: None,
+            name: Field::new(),
             out,
-            last: Tail::default(),
+            tail: Tail {
+                key: None,
+                text: Field::new(),
+            },
             index: Decimal::new(),
             line: Decimal::new(),
-            x: Figure::default(),
-            y: Figure::default(),
+            x: Figure::new(),
+            y: Figure::new(),
+            memo: Memo::new(),
         }
     }
 
-    /// Appends the row of `h`.
+    /// Appends the row of `h`: six fields, each with its separators.
     fn row(&mut self, h: &DrillPoint) {
-        let out = &mut self.out;
-        out.push_str(self.index.of(h.index as u64));
-        out.push(',');
-        out.push_str(self.line.of(u64::from(h.line)));
-        out.push(',');
-        out.push_str(self.names.of(h.cycle));
-        out.push(',');
-        let decimals = h.units.min_decimals();
-        out.push_str(self.x.of(h.x, decimals));
-        out.push(',');
-        out.push_str(self.y.of(h.y, decimals));
-        let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
-        let tail = &mut self.last;
-        if tail.key != key {
-            tail.text.clear();
-            for v in [h.z, h.r] {
-                tail.text.push(',');
-                push_fixed(&mut tail.text, v, decimals);
-            }
-            tail.text.push(',');
-            tail.text.push_str(h.units.name());
-            tail.text.push(',');
-            tail.text.push_str(inherited(h));
-            tail.text.push('\n');
-            tail.key = key;
+        self.memo.file(&self.out);
+        // Compared in place: a copy of the hole's cycle, just written field by field,
+        // would wait for those writes.
+        if self.cycle.as_ref() != Some(&h.cycle) {
+            let mut name = self.names.of(h.cycle).as_bytes().to_vec();
+            name.push(b',');
+            self.name.set(&name);
+            self.cycle = Some(h.cycle);
         }
-        out.push_str(&tail.text);
+        let decimals = h.units.min_decimals();
+        // Field by field with early exits: one wide load of Z and R together would wait
+        // for the interpreter's two writes of them.
+        let same = self.tail.key.is_some_and(|(z, r, units, inherited)| {
+            z == h.z.to_bits() && r == h.r.to_bits() && units == h.units && inherited == h.inherited
+        });
+        if !same {
+            let key = Some((h.z.to_bits(), h.r.to_bits(), h.units, h.inherited));
+            let mut t = String::new();
+            for v in [h.z, h.r] {
+                t.push(',');
+                push_fixed(&mut t, v, decimals);
+            }
+            t.push(',');
+            t.push_str(h.units.name());
+            t.push(',');
+            t.push_str(inherited(h));
+            t.push('\n');
+            self.tail.text.set(t.as_bytes());
+            self.tail.key = key;
+        }
+        let out = &mut self.out;
+        put(out, self.index.of(h.index as u64));
+        put(out, self.line.of(u64::from(h.line)));
+        put(out, &self.name);
+        self.x.put(out, &mut self.memo, b"", h.x, decimals);
+        self.y.put(out, &mut self.memo, b",", h.y, decimals);
+        put(out, &self.tail.text);
     }
 }
 
@@ -219,10 +443,16 @@ impl Observer for CsvRows<'_> {
 }
 
 /// Interprets a word-address program and writes its CSV listing as the holes are found
-/// (no list of the holes is kept): the text of [`holes`] with [`Format::Csv`], and the
-/// run's outcome. A caller that finds errors in the outcome discards the text.
-pub fn csv(src: &[u8], d: &Dialect) -> (String, Outcome) {
-    let mut rows = CsvRows::new(d, 0);
+/// (no list of the holes is kept): the text of [`holes`] with [`Format::Csv`] (as bytes:
+/// every figure is ASCII, and 50 MB are not checked again for UTF-8), and the run's
+/// outcome. A caller that finds errors in the outcome discards the text.
+pub fn csv(src: &[u8], d: &Dialect) -> (Vec<u8>, Outcome) {
+    // Room for rows three times as long as the lines, so that the text is not copied as
+    // it grows: the rows of continuation blocks like `X123.456 Y789.012` are.
+    // Untouched room costs no memory, and a longer listing grows as usual. At most 16M
+    // rows (under 1 GB) are asked for at once, so that a huge program is not refused
+    // room it may never need.
+    let mut rows = CsvRows::new(d, (src.len() / 19 + 1).min(1 << 24));
     let out = interp::run(src, d, &mut rows);
     (rows.out, out)
 }
@@ -239,7 +469,9 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
             for h in holes {
                 rows.row(h);
             }
-            rows.out
+            // Built from ASCII figures and the names' UTF-8: never lossy.
+            String::from_utf8(rows.out)
+                .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
         }
         Format::Json => {
             let rows: Vec<serde_json::Value> = holes
@@ -298,7 +530,7 @@ mod tests {
     /// program whose depth, R plane and units change between the rows.
     #[test]
     fn the_streamed_csv_is_the_listing_of_the_collected_holes() {
-        let programs: [(&str, &[u8]); 5] = [
+        let samples: [(&str, &[u8]); 5] = [
             (
                 "fanuc",
                 include_bytes!("../../samples/inch-plate/inch-plate.nc"),
@@ -322,14 +554,48 @@ mod tests {
                   G80\nG21 G0 X7. Y7.\nG1 Z-5.\nG0 Z50.\nM30\n",
             ),
         ];
-        for (dialect, src) in programs {
-            let d = Dialect::builtin(dialect).unwrap();
+        let mut programs: Vec<(Dialect, &[u8])> = samples
+            .into_iter()
+            .map(|(name, src)| (Dialect::builtin(name).unwrap(), src))
+            .collect();
+        // Fields longer than their fixed buffers: a call name of 40 bytes, and figures
+        // of more than 32 (digits beyond a u64 go through the standard formatter).
+        let mut long = Dialect::builtin("sinumerik").unwrap();
+        let mut call = long.calls[0].clone();
+        call.name = "DRILL_WITH_A_NAME_LONGER_THAN_THIRTY_TWO".into();
+        long.calls.push(call);
+        programs.push((
+            long,
+            b"G17 G90 G71\nG0 X0 Y0 Z50\nMCALL DRILL_WITH_A_NAME_LONGER_THAN_THIRTY_TWO(50, 0, 2, -5, )\n\
+              X20 Y20\nX123456789012345678901234567890.5 Y-98765432109876543210987654321.25\n\
+              X40\nX60\nMCALL\nM30\n",
+        ));
+        programs.push((
+            Dialect::builtin("fanuc").unwrap(),
+            b"G21 G90 G0 X0. Y0. Z50.\nG99 G81 X1. Y2. Z-123456789012345678901234567890.1 R2. F100.\n\
+              X99999999999999999999. Y-18446744073709551.616\nX3.\nX4.\nG80\nM30\n",
+        ));
+        let mut long_rows = 0;
+        // A grid whose X values come back in every row (texts reused by their bits),
+        // with negative values and a column at X0.
+        let mut grid = String::from("G21 G90 G0 X0. Y0. Z50.\nG99 G81 X0. Y0. Z-5. R2. F100.\n");
+        for i in 1..600 {
+            grid.push_str(&format!(
+                "X{:.3} Y{:.3}\n",
+                (i % 37) as f64 * 0.899 - 9.0,
+                (i / 37) as f64 * 1.25
+            ));
+        }
+        grid.push_str("G80\nM30\n");
+        let grid = grid.into_bytes();
+        programs.push((Dialect::builtin("fanuc").unwrap(), &grid));
+        for (d, src) in programs {
             let (collected, out) = interp::holes(src, &d);
             assert!(!out.has_errors(), "{:?}", out.diagnostics);
             assert!(collected.len() > 3);
             let (streamed, out2) = csv(src, &d);
             assert_eq!(out2.holes, collected.len());
-            assert_eq!(streamed, holes(&collected, &d, Format::Csv));
+            assert_eq!(streamed, holes(&collected, &d, Format::Csv).as_bytes());
             // Every field written afresh, nothing cached.
             let mut want = String::from("index,line,cycle,x,y,z,r,units,inherited\n");
             for h in &collected {
@@ -347,8 +613,13 @@ mod tests {
                     super::inherited(h)
                 ));
             }
-            assert_eq!(streamed, want);
+            assert_eq!(streamed, want.as_bytes());
+            long_rows += want
+                .lines()
+                .filter(|row| row.split(',').any(|f| f.len() > 32))
+                .count();
         }
+        assert!(long_rows >= 4, "{long_rows}");
     }
 
     /// The carried decimal text is the number's, counting up, staying, jumping (also
@@ -377,7 +648,8 @@ mod tests {
             seq.push(n);
         }
         for n in seq {
-            assert_eq!(d.of(n), n.to_string());
+            let f = d.of(n);
+            assert_eq!(&f.bytes[..f.len], format!("{n},").as_bytes());
         }
     }
 
