@@ -366,7 +366,7 @@ pub fn read_program(path: &Path) -> Result<Vec<u8>, Failure> {
             path.display()
         )));
     }
-    std::fs::read(path).map_err(|e| {
+    holecomp::io::read::program(path).map_err(|e| {
         Failure(format!(
             "cannot read program {}: {}",
             path.display(),

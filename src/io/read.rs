@@ -1,4 +1,4 @@
-//! Reading the inputs from disk: the sidecar with its CSV files and dialect files. The
+//! Reading the inputs from disk: the program, the sidecar with its CSV files and dialect files. The
 //! parsers they hand the bytes to ([`Sidecar::from_texts`], [`Dialect::from_toml`]) never
 //! touch the file system, so an embedder can give them bytes from anywhere.
 
@@ -6,6 +6,18 @@ use std::path::Path;
 
 use crate::dialect::{Dialect, DialectError};
 use crate::sidecar::{Sidecar, SidecarError};
+
+/// Reads a whole program (as `std::fs::read`, into a buffer sized from the file's length
+/// and, when large, backed by huge pages: a million-hole program fills it with a few
+/// dozen page faults instead of thousands).
+pub fn program(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path)?;
+    let len = file.metadata().map_or(0, |m| m.len() as usize);
+    let mut bytes = super::large_buffer(len.saturating_add(1));
+    file.read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
 
 /// Reads and validates a sidecar file and the CSV files it names (resolved against its
 /// folder).

@@ -370,7 +370,7 @@ impl<'d> CsvRows<'d> {
     /// The header alone, with room for `rows` rows.
     fn new(d: &'d Dialect, rows: usize) -> CsvRows<'d> {
         // About 50 bytes a row.
-        let mut out = Vec::with_capacity(64 + rows * 56);
+        let mut out = crate::io::large_buffer(64 + rows * 56);
         out.extend_from_slice(b"index,line,cycle,x,y,z,r,units,inherited\n");
         CsvRows {
             names: CycleNames {
