@@ -78,5 +78,7 @@ pub mod report;
 pub mod rewrite;
 pub mod sidecar;
 pub mod syntax;
+#[cfg(test)]
+mod testing;
 pub mod units;
 pub mod verdict;

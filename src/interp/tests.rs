@@ -363,17 +363,8 @@ fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
         "X-0.",
         "Y-0.",
     ];
-    let dialects: Vec<Dialect> = ["fanuc", "linuxcnc", "haas", "sinumerik"]
-        .iter()
-        .map(|n| d(n))
-        .collect();
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let dialects = word_address_dialects();
+    let mut next = crate::testing::xorshift(0x2545_f491_4f6c_dd1du64);
     let mut fast_blocks = 0;
     for case in 0..6000 {
         let mut src = String::from("G21 G90 G0 X0. Y0. Z50.\n");
@@ -476,27 +467,18 @@ fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
         "X1.2.3",
     ];
     let coordinates = ["X", "Y", "X- Y", "Y- X", "x", "X-0.", "Y-0.", "N7 X"];
-    let dialects: Vec<Dialect> = ["fanuc", "linuxcnc", "haas", "sinumerik"]
-        .iter()
-        .map(|n| d(n))
-        .collect();
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let dialects = word_address_dialects();
+    let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15u64);
     let mut xy_blocks = 0;
     for case in 0..3000 {
         let mut src = String::from("G21 G90 G17 G0 X0. Y0. Z50.\n");
-        if next() % 8 == 0 {
+        if next().is_multiple_of(8) {
             src = String::from("G21 G90 G17\n");
         }
         src.push_str(starts[(next() % starts.len() as u64) as usize]);
         src.push('\n');
         for _ in 0..(next() % 16) {
-            if next() % 3 == 0 {
+            if next().is_multiple_of(3) {
                 src.push_str(others[(next() % others.len() as u64) as usize]);
             } else {
                 let c = coordinates[(next() % coordinates.len() as u64) as usize];
@@ -540,4 +522,12 @@ fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
         assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
     }
     assert!(xy_blocks > 10_000, "{xy_blocks}");
+}
+
+/// The built-in word-address dialects the randomised tests run every program through.
+fn word_address_dialects() -> Vec<Dialect> {
+    ["fanuc", "linuxcnc", "haas", "sinumerik"]
+        .iter()
+        .map(|n| d(n))
+        .collect()
 }

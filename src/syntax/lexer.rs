@@ -788,13 +788,7 @@ mod tests {
                 ..LexOptions::default()
             },
         ];
-        let mut state = 0x853c_49e6_748f_ea9bu64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = crate::testing::xorshift(0x853c_49e6_748f_ea9bu64);
         let mut plain_blocks = 0;
         for case in 0..40_000 {
             let len = (next() % 24) as usize;

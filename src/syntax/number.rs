@@ -330,11 +330,9 @@ mod tests {
     #[test]
     fn the_fast_number_path_agrees_with_the_general_one() {
         let alphabet = b"0123456789..+- \tX";
-        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = crate::testing::xorshift(0x2545_f491_4f6c_dd1d);
         for _ in 0..200_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
+            let state = next();
             let len = 1 + (state % 12) as usize;
             let text: Vec<u8> = (0..len)
                 .map(|k| alphabet[((state >> (4 * k + 4)) % alphabet.len() as u64) as usize])

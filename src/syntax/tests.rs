@@ -3,13 +3,7 @@ use super::*;
 #[test]
 fn numbers_parse_exactly_like_the_standard_parser() {
     // Deterministic pseudo-random decimals of every length and style.
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15u64);
     for _ in 0..20000 {
         let r = next();
         let int_len = (r % 9) as usize;
