@@ -435,6 +435,9 @@ impl<'d> CsvRows<'d> {
 }
 
 impl Observer for CsvRows<'_> {
+    /// A row is made of the holes alone, so the usual block is read without its tokens.
+    const TOKENS: bool = false;
+
     fn block(&mut self, view: &BlockView<'_>) {
         for h in view.holes {
             self.row(h);
