@@ -377,33 +377,7 @@ fn coordinate_blocks_sorted_fast_are_sorted_as_the_general_way_sorts_them() {
             src.push('\n');
         }
         let d = &dialects[case % dialects.len()];
-        let general_way = Ways {
-            coordinates: false,
-            notes: false,
-            lean: false,
-        };
-        // The word buffer's notes, and without them each word asked (as for a dialect
-        // that does not take X, Y, Z, R and N as they stand).
-        let word_by_word = Ways {
-            coordinates: true,
-            notes: false,
-            lean: true,
-        };
-        let mut general = Seen::<true>::default();
-        let b = run_with(src.as_bytes(), d, &mut general, general_way);
-        for ways in [Ways::FAST, word_by_word] {
-            let mut fast = Seen::<true>::default();
-            let a = run_with(src.as_bytes(), d, &mut fast, ways);
-            assert_eq!(fast.0, general.0, "{src}");
-            assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
-        }
-        // An observer that reads no tokens: the usual blocks are lexed without them.
-        let mut general = Seen::<false>::default();
-        run_with(src.as_bytes(), d, &mut general, general_way);
-        let mut fast = Seen::<false>::default();
-        let a = run_with(src.as_bytes(), d, &mut fast, Ways::FAST);
-        assert_eq!(fast.0, general.0, "{src}");
-        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+        assert_every_way_agrees(&src, d);
         fast_blocks += src
             .lines()
             .filter(|l| {
@@ -496,30 +470,7 @@ fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
             src.push('\n');
         }
         let d = &dialects[case % dialects.len()];
-        let general_way = Ways {
-            coordinates: false,
-            notes: false,
-            lean: false,
-        };
-        let mut general = Seen::<true>::default();
-        let b = run_with(src.as_bytes(), d, &mut general, general_way);
-        let word_by_word = Ways {
-            coordinates: true,
-            notes: false,
-            lean: true,
-        };
-        for ways in [Ways::FAST, word_by_word] {
-            let mut fast = Seen::<true>::default();
-            let a = run_with(src.as_bytes(), d, &mut fast, ways);
-            assert_eq!(fast.0, general.0, "{src}");
-            assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
-        }
-        let mut general = Seen::<false>::default();
-        run_with(src.as_bytes(), d, &mut general, general_way);
-        let mut fast = Seen::<false>::default();
-        let a = run_with(src.as_bytes(), d, &mut fast, Ways::FAST);
-        assert_eq!(fast.0, general.0, "{src}");
-        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+        assert_every_way_agrees(&src, d);
     }
     assert!(xy_blocks > 10_000, "{xy_blocks}");
 }
@@ -530,4 +481,35 @@ fn word_address_dialects() -> Vec<Dialect> {
         .iter()
         .map(|n| d(n))
         .collect()
+}
+
+/// `src` run every fast way (the word buffer's notes; without them each word asked, as
+/// for a dialect that does not take X, Y, Z, R and N as they stand; an observer that
+/// reads no tokens) gives every observer and the outcome what the general way gives.
+fn assert_every_way_agrees(src: &str, d: &Dialect) {
+    let general_way = Ways {
+        coordinates: false,
+        notes: false,
+        lean: false,
+    };
+    let word_by_word = Ways {
+        coordinates: true,
+        notes: false,
+        lean: true,
+    };
+    let mut general = Seen::<true>::default();
+    let b = run_with(src.as_bytes(), d, &mut general, general_way);
+    for ways in [Ways::FAST, word_by_word] {
+        let mut fast = Seen::<true>::default();
+        let a = run_with(src.as_bytes(), d, &mut fast, ways);
+        assert_eq!(fast.0, general.0, "{src}");
+        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+    }
+    // An observer that reads no tokens: the usual blocks are lexed without them.
+    let mut general = Seen::<false>::default();
+    run_with(src.as_bytes(), d, &mut general, general_way);
+    let mut fast = Seen::<false>::default();
+    let a = run_with(src.as_bytes(), d, &mut fast, Ways::FAST);
+    assert_eq!(fast.0, general.0, "{src}");
+    assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
 }
