@@ -281,15 +281,7 @@ impl Interp<'_> {
             };
             self.emit(holes, at, [x, y, z_abs, r_abs]);
         }
-        let old = self.st.pos[2].map(|z| z.max(r_abs));
-        let clear = if self.st.retract_r {
-            Some(r_abs)
-        } else {
-            match self.d.incremental_r {
-                IncrementalR::BlockStart => old,
-                IncrementalR::InitialLevel => initial_level.map(|z| z.max(r_abs)).or(old),
-            }
-        };
+        let clear = self.clearance(r_abs, initial_level);
         if repeat > 0 {
             self.st.pos = [Some(x), Some(y), clear];
         }
@@ -309,6 +301,22 @@ impl Interp<'_> {
             retract_r: self.st.retract_r,
             step,
         })
+    }
+
+    /// Where the tool is in Z after a cycle's holes with R plane `r`: the R plane (G99),
+    /// else the level it returns to (G98): the block's start level or the series'
+    /// initial level, as the dialect says, never below R.
+    #[inline]
+    fn clearance(&self, r: f64, initial_level: Option<f64>) -> Option<f64> {
+        let old = self.st.pos[2].map(|z| z.max(r));
+        if self.st.retract_r {
+            Some(r)
+        } else {
+            match self.d.incremental_r {
+                IncrementalR::BlockStart => old,
+                IncrementalR::InitialLevel => initial_level.map(|z| z.max(r)).or(old),
+            }
+        }
     }
 
     /// The lean cycle the state is in now, for the blocks of X and Y alone that follow
@@ -374,15 +382,7 @@ impl Interp<'_> {
             repeat: 0,
         };
         self.emit(holes, at, [x, y, l.z, l.r]);
-        let old = pos[2].map(|z| z.max(l.r));
-        let clear = if self.st.retract_r {
-            Some(l.r)
-        } else {
-            match self.d.incremental_r {
-                IncrementalR::BlockStart => old,
-                IncrementalR::InitialLevel => self.st.initial_level.map(|z| z.max(l.r)).or(old),
-            }
-        };
+        let clear = self.clearance(l.r, self.st.initial_level);
         self.st.pos = [Some(x), Some(y), clear];
         Some(CycleExec {
             code: l.code,

@@ -636,12 +636,10 @@ mod tests {
         // A jump down leaves the longer number's digits before the text.
         seq.extend([123, 9, 10, 11, 5_000, 99, 100, 7_777_777, 999, 1_000, 1_001]);
         // A random walk: mostly one up or the same, sometimes a jump either way.
-        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15);
         let mut n = 0u64;
         for _ in 0..50_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            let x = next();
             n = match x % 8 {
                 0 => x % 1_000_000,
                 1 => n / 10,
@@ -670,11 +668,9 @@ mod tests {
             123.4565,
             99.9995,
         ]);
-        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15);
         for _ in 0..20_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            let x = next();
             let v = (x % 2_000_000_000) as f64 / 1000.0 - 1_000_000.0;
             values.push(v);
             values.push(v / 7.0);

@@ -450,11 +450,9 @@ mod tests {
             let t = (i as f64 - 10_000.0) * 0.0005 + 0.000_05 * (i % 3) as f64;
             values.extend([t, t + 1e-12, t - 1e-12, t * 1.000_000_1, t * 7.31]);
         }
-        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = crate::testing::xorshift(0x9E37_79B9_7F4A_7C15);
         for _ in 0..20_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            let x = next();
             values.push((x % 2_000_000_000) as f64 / 1000.0 - 1_000_000.0 + (x % 7) as f64 * 1e-7);
         }
         for st in styles {
@@ -481,13 +479,7 @@ mod tests {
     /// binary ties (`k / 2^t`, which are ties at 3 or 4 decimals when `t` ≤ 4 or 5),
     /// drilling coordinates on fine grids, each also negated.
     fn sample_values(count: usize, seed: u64) -> Vec<f64> {
-        let mut x = seed;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::testing::xorshift(seed);
         let mut values = vec![0.0, f64::MIN_POSITIVE, 5e-324, f64::MAX, 2f64.powi(53)];
         values.extend([2f64.powi(64), 2f64.powi(64) - 2048.0, 1.8446744073709552e19]);
         while values.len() < count {
@@ -616,7 +608,7 @@ mod tests {
 
     #[test]
     fn rounded_is_the_standard_formatter_read_back() {
-        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut next = crate::testing::xorshift(0x2545_F491_4F6C_DD1D);
         let mut values = vec![
             0.0,
             -0.0,
@@ -629,9 +621,7 @@ mod tests {
             -3.5,
         ];
         for i in 0..40_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
+            let x = next();
             let t = (i as f64 - 20_000.0) * 0.0005;
             values.extend([t, (x % 4_000_000_000) as f64 / 1e6 - 2000.0]);
         }

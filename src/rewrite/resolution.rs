@@ -229,13 +229,7 @@ mod tests {
         // Values in force as programs write them (short decimals of every size and
         // sign, converted ones, large ones) against targets spread around them,
         // thickest near half a unit, where the fast path hands over to formatting.
-        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15);
         let mut near_half = 0;
         for i in 0..400_000u32 {
             let r = next();
