@@ -18,7 +18,9 @@
 //! figure is the median over the rounds. The ratios against the peer come from other
 //! children that alternate the peer's parse and the phase on the same input (`correct`:
 //! the grid program), so both see the same load: the median of the per-pair ratios, then
-//! the median over the rounds. A child resets
+//! the median over the rounds; the same ratio of CPU times (user and system, read with
+//! `getrusage`) follows in brackets, and the `cpu s` column is a child's best CPU time:
+//! both move less than the wall clock when other work shares the cores. A child resets
 //! its peak-memory mark (`/proc/self/clear_refs`) after generating the input, so its
 //! `VmHWM` is the input it holds plus what the phase needs. A scaling table runs
 //! `check` and `holes-csv` at 10k, 100k and 1M holes (nanoseconds per hole).
@@ -243,6 +245,24 @@ fn check_grid(src: &[u8], d: &Dialect) {
     );
 }
 
+/// CPU time of this process so far (user and system, all threads), in seconds: less
+/// disturbed by other work on a shared machine than the wall clock.
+#[cfg(target_os = "linux")]
+fn cpu_seconds() -> f64 {
+    // SAFETY: `getrusage` only writes the struct it is given, which is plain data.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn cpu_seconds() -> f64 {
+    f64::NAN
+}
+
 /// The child: generates the input, runs the phase `RUNS` times, prints one line.
 fn child(name: &str, holes: usize) {
     let src = if name == "correct" {
@@ -253,12 +273,13 @@ fn child(name: &str, holes: usize) {
     let d = Dialect::builtin("fanuc").unwrap();
     let reset = reset_peak();
     let base = status_kb("VmRSS:").unwrap_or(0);
-    let mut best = f64::INFINITY;
+    let (mut best, mut best_cpu) = (f64::INFINITY, f64::INFINITY);
     let mut check = 0;
     for _ in 0..RUNS {
-        let t = Instant::now();
+        let (t, cpu) = (Instant::now(), cpu_seconds());
         check = black_box(phase(name, black_box(&src), &d));
         best = best.min(t.elapsed().as_secs_f64());
+        best_cpu = best_cpu.min(cpu_seconds() - cpu);
     }
     let peak = status_kb("VmHWM:").unwrap_or(0);
     if name == "correct" {
@@ -274,7 +295,7 @@ fn child(name: &str, holes: usize) {
         );
     }
     println!(
-        "RESULT {name} {} {best} {base} {peak} {check} {}",
+        "RESULT {name} {} {best} {base} {peak} {check} {} {best_cpu}",
         src.len(),
         u8::from(reset)
     );
@@ -290,16 +311,17 @@ fn pair_child(name: &str, holes: usize) {
         program(holes)
     };
     let d = Dialect::builtin("fanuc").unwrap();
-    let mut ratios = Vec::new();
+    let (mut ratios, mut cpu_ratios) = (Vec::new(), Vec::new());
     for _ in 0..RUNS {
-        let t = Instant::now();
+        let (t, cpu) = (Instant::now(), cpu_seconds());
         black_box(peer(black_box(&src)));
-        let peer_s = t.elapsed().as_secs_f64();
-        let t = Instant::now();
+        let (peer_s, peer_cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+        let (t, cpu) = (Instant::now(), cpu_seconds());
         black_box(phase(name, black_box(&src), &d));
         ratios.push(peer_s / t.elapsed().as_secs_f64());
+        cpu_ratios.push(peer_cpu / (cpu_seconds() - cpu));
     }
-    println!("PAIR {name} {}", median(ratios));
+    println!("PAIR {name} {} {}", median(ratios), median(cpu_ratios));
 }
 
 /// One child's figures.
@@ -307,6 +329,8 @@ fn pair_child(name: &str, holes: usize) {
 struct Figures {
     size: f64,
     secs: f64,
+    /// Best CPU time of the runs (user and system).
+    cpu: f64,
     base_kb: f64,
     peak_kb: f64,
     reset: bool,
@@ -335,14 +359,15 @@ fn run_child(name: &str, holes: usize) -> Option<Figures> {
     Some(Figures {
         size: f[2].parse().ok()?,
         secs: f[3].parse().ok()?,
+        cpu: f.get(8).and_then(|c| c.parse().ok()).unwrap_or(f64::NAN),
         base_kb: f[4].parse().ok()?,
         peak_kb: f[5].parse().ok()?,
         reset: f[7] == "1",
     })
 }
 
-/// Runs the pairing child of `name`, returning its median ratio.
-fn run_pair(name: &str) -> Option<f64> {
+/// Runs the pairing child of `name`, returning its median ratios (wall clock, CPU time).
+fn run_pair(name: &str) -> Option<(f64, f64)> {
     let exe = std::env::current_exe().expect("own path");
     let out = Command::new("taskset")
         .args(["-c", "0"])
@@ -354,7 +379,8 @@ fn run_pair(name: &str) -> Option<f64> {
         .or_else(|| Command::new(&exe).args(["--pair", name]).output().ok())?;
     let text = String::from_utf8_lossy(&out.stdout);
     let line = text.lines().find(|l| l.starts_with("PAIR "))?;
-    line.split_whitespace().nth(2)?.parse().ok()
+    let mut f = line.split_whitespace().skip(2).map(|v| v.parse().ok());
+    Some((f.next()??, f.next().flatten().unwrap_or(f64::NAN)))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -408,20 +434,22 @@ fn main() {
         }
     }
     println!(
-        "{:<10} {:>9} {:>10} {:>10} {:>11} {:>12}",
-        "phase", "MB/s", "median s", "peak MB", "peak/input", "phase MB"
+        "{:<10} {:>9} {:>10} {:>9} {:>10} {:>11} {:>12}",
+        "phase", "MB/s", "median s", "cpu s", "peak MB", "peak/input", "phase MB"
     );
     let mut secs = Vec::new();
     for (name, figs) in phases.iter().zip(&got) {
         let Some(first) = figs.first() else { continue };
         let s = median(figs.iter().map(|f| f.secs).collect());
+        let cpu = median(figs.iter().map(|f| f.cpu).collect());
         let peak = median(figs.iter().map(|f| f.peak_kb).collect());
         let base = median(figs.iter().map(|f| f.base_kb).collect());
         secs.push((*name, s));
         println!(
-            "{name:<10} {:>9.1} {:>10.4} {:>10.1} {:>10.2}x {:>12.1}{}",
+            "{name:<10} {:>9.1} {:>10.4} {:>9.4} {:>10.1} {:>10.2}x {:>12.1}{}",
             first.size / 1e6 / s,
             s,
+            cpu,
             peak * 1024.0 / 1e6,
             peak * 1024.0 / first.size,
             (peak - base) * 1024.0 / 1e6,
@@ -436,16 +464,17 @@ fn main() {
     // on the same input (the same load), the median over the rounds.
     if phases.contains(&"peer") {
         for name in phases.iter().filter(|p| **p != "peer") {
-            let ratios: Vec<f64> = (0..rounds).filter_map(|_| run_pair(name)).collect();
+            let pairs: Vec<(f64, f64)> = (0..rounds).filter_map(|_| run_pair(name)).collect();
             let what = if *name == "correct" {
                 "the peer's parse time of the grid program it corrects"
             } else {
                 "the peer's parse speed"
             };
             println!(
-                "{name:<10} {:>6.2}x {what} (median of {} rounds of {RUNS} alternating runs)",
-                median(ratios),
-                rounds
+                "{name:<10} {:>6.2}x {what} (median of {} rounds of {RUNS} alternating runs; CPU time {:.2}x)",
+                median(pairs.iter().map(|p| p.0).collect()),
+                rounds,
+                median(pairs.iter().map(|p| p.1).collect()),
             );
         }
     }
