@@ -347,36 +347,34 @@ impl Interp<'_> {
 
     /// [`Interp::cycle`] for a block of coordinates alone without Z and R, in the lean
     /// cycle `l` (the state [`Interp::lean_cycle`] found, which such blocks do not
-    /// change): the hole at the block's X and Y with the stored Z and R, as the general
-    /// way drills it. `None` (nothing changed) where X or Y is still unknown: the
-    /// general way says so.
-    #[inline]
+    /// change): the hole at the block's X and Y (`xy`, the values of its X and Y words,
+    /// `None` where the block has none) with the stored Z and R, as the general way
+    /// drills it; the block is at `start` on `line`. `None` (nothing changed) where X or
+    /// Y is still unknown: the general way says so.
+    #[inline(always)]
     pub(super) fn cycle_lean(
         &mut self,
-        b: &Block<'_>,
-        bw: &BlockWords,
+        (start, line): (usize, u32),
+        xy: [Option<f64>; 2],
         l: LeanCycle,
         holes: &mut Vec<DrillPoint>,
     ) -> Option<CycleExec> {
         let pos = self.st.pos;
-        let (Some(x), Some(y)) = (
-            b.value(bw.axis[0]).or(pos[0]),
-            b.value(bw.axis[1]).or(pos[1]),
-        ) else {
+        let (Some(x), Some(y)) = (xy[0].or(pos[0]), xy[1].or(pos[1])) else {
             return None;
         };
         // The general way adds the (zero) step of the repeat: `-0.` becomes `0.` there.
         let (x, y) = (x + 0.0, y + 0.0);
         let mut inherited = inherit::Z | inherit::R;
-        if bw.axis[0].is_none() {
+        if xy[0].is_none() {
             inherited |= inherit::X;
         }
-        if bw.axis[1].is_none() {
+        if xy[1].is_none() {
             inherited |= inherit::Y;
         }
         let at = Emit {
-            start: b.start,
-            line: b.line,
+            start,
+            line,
             cycle: CycleId::G(l.code),
             inherited,
             repeat: 0,

@@ -400,6 +400,11 @@ impl Block<'_> {
     fn value(&self, wi: Option<usize>) -> Option<f64> {
         wi.and_then(|i| self.words[i].num.map(|n| n.value))
     }
+
+    /// The literal values of the X and Y words that move in `bw`.
+    fn xy(&self, bw: &BlockWords) -> [Option<f64>; 2] {
+        [self.value(bw.axis[0]), self.value(bw.axis[1])]
+    }
 }
 
 /// The buffers one block is interpreted in, reused from block to block.
@@ -430,6 +435,8 @@ struct Ways {
     notes: bool,
     /// Blocks of X and Y alone in a canned cycle drill by `Interp::cycle_lean`.
     lean: bool,
+    /// The usual such block goes by `Interp::lean_block`, where the dialect allows.
+    lean_blocks: bool,
 }
 
 impl Ways {
@@ -437,6 +444,7 @@ impl Ways {
         coordinates: true,
         notes: true,
         lean: true,
+        lean_blocks: true,
     };
 }
 
@@ -447,6 +455,12 @@ fn run_with<O: Observer>(src: &[u8], dialect: &Dialect, obs: &mut O, ways: Ways)
     it.plain_letters &= ways.notes;
     it.plain_cycle_words &= ways.notes;
     it.lean_ways = ways.lean;
+    it.lean_blocks = ways.lean_blocks
+        && ways.lean
+        && it.sort_fast
+        && it.plain_letters
+        && it.plain_cycle_words
+        && dialect.calls.is_empty();
     let mut buf = Buffers {
         tokens: Vec::with_capacity(32),
         words: WordBuf {
@@ -546,10 +560,13 @@ impl Interp<'_> {
         obs: &mut impl Observer,
     ) {
         let start = range.start;
-        let tokens = &buf.tokens[..];
         if !buf.kinds.significant() {
             return;
         }
+        if self.lean_blocks && self.lean_block(src, start, line, buf, obs) {
+            return;
+        }
+        let tokens = &buf.tokens[..];
         let (first, block_delete) = if tokens.is_empty() {
             // Lexed without its tokens (see `run_with`): literal coordinates alone, each
             // number right after its letter. Block-wide messages point at the first word.
@@ -627,7 +644,7 @@ impl Interp<'_> {
         let mut in_hole = false;
         if let Motion::Cycle(code) = self.st.motion {
             if bw.has_cycle_code() || bw.has_axis() {
-                cycle_exec = lean.and_then(|l| self.cycle_lean(&b, &bw, l, holes));
+                cycle_exec = lean.and_then(|l| self.cycle_lean((start, line), b.xy(&bw), l, holes));
                 leaned = cycle_exec.is_some();
                 if !leaned {
                     cycle_exec = if self.cycle_refused(&b, &bw, code) {
@@ -709,6 +726,74 @@ impl Interp<'_> {
         }
     }
 
+    /// The usual block of a cycle series, whole: X and/or Y alone (literal, with a
+    /// point or zero; block numbers beside them) in the lean cycle ([`Interp::lean`]),
+    /// no plunge open and no warning due, in a dialect that takes X, Y, Z, R and N as
+    /// they stand, all as cycle words, and has no drilling calls. Drilled by
+    /// [`Interp::cycle_lean`] and shown to `obs` as [`Interp::block`] shows it, without
+    /// sorting the words into a [`BlockWords`] or going through the checks and steps
+    /// such a block passes untouched. `false` (nothing changed) for any other block,
+    /// which goes the general way.
+    #[inline(always)]
+    fn lean_block(
+        &mut self,
+        src: &[u8],
+        start: usize,
+        line: u32,
+        buf: &mut Buffers,
+        obs: &mut impl Observer,
+    ) -> bool {
+        let Some(l) = self.lean else {
+            return false;
+        };
+        let w = &buf.words;
+        let at = w.at;
+        if !w.plain
+            || at[2] != 0
+            || at[3] != 0
+            || (at[0] | at[1]) == 0
+            || buf.kinds.any(words::NOT_PLAIN)
+            || self.st.open.is_some()
+            || self.move_warning_due(true, true) != (false, false)
+        {
+            return false;
+        }
+        let value = |k: usize| {
+            let i = at[k] as usize;
+            (i != 0)
+                .then(|| w.list[i - 1].num.map(|n| n.value))
+                .flatten()
+        };
+        let before = self.st.pos;
+        let Some(cycle) = self.cycle_lean((start, line), [value(0), value(1)], l, &mut buf.holes)
+        else {
+            return false;
+        };
+        self.seen_content = true;
+        obs.block(&BlockView {
+            src,
+            tokens: &buf.tokens,
+            words: &buf.words.list,
+            line,
+            start,
+            units: self.st.units,
+            incremental: self.st.incremental,
+            before,
+            after: self.st.pos,
+            motion: Some(self.st.motion),
+            cycle: Some(cycle),
+            holes: &buf.holes,
+            in_hole: false,
+            closes: None,
+            call: self.st.mcall.as_ref().map(|c| CallView {
+                call: c.call,
+                args: c.args.clone(),
+                here: false,
+            }),
+        });
+        true
+    }
+
     /// A block whose first token is `%` (at `r`). Only `%` alone (plus spaces) is the
     /// tape delimiter; a Sinumerik file header (`%_N_NAME_MPF`) names the program.
     /// Anything else is not a delimiter, and ending the program there would drop every
@@ -753,11 +838,19 @@ impl Interp<'_> {
         cycled: bool,
     ) {
         let feeds = cycled || matches!(motion_done, Some(Motion::Feed | Motion::Arc));
-        let f0 = feeds && self.st.feed == Some(0.0) && !self.st.f0_warned;
-        let units = motion_done.is_some() && !self.units_seen && self.units_source.is_none();
+        let (f0, units) = self.move_warning_due(feeds, motion_done.is_some());
         if f0 || units {
             self.move_warnings(b, bw, f0, units);
         }
+    }
+
+    /// The warnings a block that `feeds` (a feed move or a cycle) and `moved` has earned:
+    /// the first `F0` feed, and the first move without a units word.
+    #[inline]
+    fn move_warning_due(&self, feeds: bool, moved: bool) -> (bool, bool) {
+        let f0 = feeds && self.st.feed == Some(0.0) && !self.st.f0_warned;
+        let units = moved && !self.units_seen && self.units_source.is_none();
+        (f0, units)
     }
 
     /// The warnings [`Interp::warn_after_move`] found due: `f0`, the first `F0` feed;

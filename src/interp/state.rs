@@ -131,6 +131,9 @@ pub(super) struct Interp<'d> {
     /// [`Interp::lean`] is kept (false only in the test that compares it with the
     /// general way).
     pub lean_ways: bool,
+    /// Blocks of X and Y alone in the lean cycle go by `Interp::lean_block` (the
+    /// dialect allows it; false in the test that compares it with the other ways).
+    pub lean_blocks: bool,
 }
 
 /// What every hole of a modal canned cycle shares while blocks of X and Y alone follow
@@ -167,6 +170,7 @@ impl<'d> Interp<'d> {
             plain_cycle_words: b"XYZRN".iter().all(|&l| d.cycle_words[l as usize]),
             lean: None,
             lean_ways: true,
+            lean_blocks: false,
         }
     }
 

@@ -491,15 +491,22 @@ fn assert_every_way_agrees(src: &str, d: &Dialect) {
         coordinates: false,
         notes: false,
         lean: false,
+        lean_blocks: false,
     };
     let word_by_word = Ways {
         coordinates: true,
         notes: false,
         lean: true,
+        lean_blocks: true,
+    };
+    // The lean cycle inside the general block, without `Interp::lean_block`.
+    let lean_in_block = Ways {
+        lean_blocks: false,
+        ..Ways::FAST
     };
     let mut general = Seen::<true>::default();
     let b = run_with(src.as_bytes(), d, &mut general, general_way);
-    for ways in [Ways::FAST, word_by_word] {
+    for ways in [Ways::FAST, word_by_word, lean_in_block] {
         let mut fast = Seen::<true>::default();
         let a = run_with(src.as_bytes(), d, &mut fast, ways);
         assert_eq!(fast.0, general.0, "{src}");
@@ -508,8 +515,10 @@ fn assert_every_way_agrees(src: &str, d: &Dialect) {
     // An observer that reads no tokens: the usual blocks are lexed without them.
     let mut general = Seen::<false>::default();
     run_with(src.as_bytes(), d, &mut general, general_way);
-    let mut fast = Seen::<false>::default();
-    let a = run_with(src.as_bytes(), d, &mut fast, Ways::FAST);
-    assert_eq!(fast.0, general.0, "{src}");
-    assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+    for ways in [Ways::FAST, lean_in_block] {
+        let mut fast = Seen::<false>::default();
+        let a = run_with(src.as_bytes(), d, &mut fast, ways);
+        assert_eq!(fast.0, general.0, "{src}");
+        assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+    }
 }

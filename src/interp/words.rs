@@ -100,6 +100,22 @@ impl Context {
     }
 }
 
+/// The kinds of token a block of literal coordinates alone has none of (it has words,
+/// spaces, comments and its line end only).
+pub(super) const NOT_PLAIN: Kinds = Kinds::of(&[
+    TokenKind::Percent,
+    TokenKind::BlockDelete,
+    TokenKind::ProgramNumber,
+    TokenKind::Param,
+    TokenKind::Expr,
+    TokenKind::Ident,
+    TokenKind::Args,
+    TokenKind::Assign,
+    TokenKind::Number,
+    TokenKind::OWord,
+    TokenKind::Error,
+]);
+
 impl Interp<'_> {
     /// Judges the tokens of a block that are not words (its `words` the lexer found
     /// already): identifiers, drilling calls, o-words and values outside a word.
@@ -207,19 +223,6 @@ impl Interp<'_> {
         words: &WordBuf,
         bw: &mut BlockWords,
     ) -> bool {
-        const NOT_PLAIN: Kinds = Kinds::of(&[
-            TokenKind::Percent,
-            TokenKind::BlockDelete,
-            TokenKind::ProgramNumber,
-            TokenKind::Param,
-            TokenKind::Expr,
-            TokenKind::Ident,
-            TokenKind::Args,
-            TokenKind::Assign,
-            TokenKind::Number,
-            TokenKind::OWord,
-            TokenKind::Error,
-        ]);
         if kinds.any(NOT_PLAIN) || words.list.is_empty() || !self.sort_fast {
             return false;
         }
