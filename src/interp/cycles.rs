@@ -308,10 +308,10 @@ impl Interp<'_> {
     /// initial level, as the dialect says, never below R.
     #[inline]
     fn clearance(&self, r: f64, initial_level: Option<f64>) -> Option<f64> {
-        let old = self.st.pos[2].map(|z| z.max(r));
         if self.st.retract_r {
             Some(r)
         } else {
+            let old = self.st.pos[2].map(|z| z.max(r));
             match self.d.incremental_r {
                 IncrementalR::BlockStart => old,
                 IncrementalR::InitialLevel => initial_level.map(|z| z.max(r)).or(old),

@@ -121,7 +121,23 @@ struct WordBuf {
     plain: bool,
     /// One more than the index of the last X, Y, Z and R word (0: none).
     at: [u32; 4],
+    /// The values of those words (where [`WordBuf::at`] names one).
+    val: [f64; 4],
 }
+
+/// [`WordBuf::at`]'s slot of each letter (either case): X, Y, Z, R; 4 for N, 5 for
+/// every other byte.
+const SLOT: [u8; 256] = {
+    let mut t = [5u8; 256];
+    let mut k = 0;
+    while k < 5 {
+        let upper = b"XYZRN"[k];
+        t[upper as usize] = k as u8;
+        t[upper.to_ascii_lowercase() as usize] = k as u8;
+        k += 1;
+    }
+    t
+};
 
 impl WordBuf {
     /// Empty, for the next block.
@@ -145,21 +161,15 @@ impl WordSink for WordBuf {
     const VALUES: bool = true;
     #[inline]
     fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
+        let slot = SLOT[letter as usize] as usize;
         let letter = letter.to_ascii_uppercase();
-        let slot = match letter {
-            b'X' => 0,
-            b'Y' => 1,
-            b'Z' => 2,
-            b'R' => 3,
-            b'N' => 4,
-            _ => 5,
-        };
         match num {
             // Zero is zero in any increment; another whole number is the dialect's
             // question (least increments).
             Some(n) if slot < 4 && (n.has_point() || n.value == 0.0) => {
                 // Blocks have fewer than 2^32 words: the source is below 4 GB.
                 self.at[slot] = self.list.len() as u32 + 1;
+                self.val[slot] = n.value;
             }
             Some(_) if slot == 4 => {}
             _ => self.plain = false,
@@ -509,7 +519,9 @@ fn run_with<O: Observer>(src: &[u8], dialect: &Dialect, obs: &mut O, ways: Ways)
         if it.ended {
             continue;
         }
-        it.diags.append(&mut buf.lex_diags);
+        if !buf.lex_diags.is_empty() {
+            it.diags.append(&mut buf.lex_diags);
+        }
         buf.holes.clear();
         it.block(src, start..pos, line, &mut buf, obs);
         if it.ended && outcome.ended_at.is_none() {
@@ -758,12 +770,7 @@ impl Interp<'_> {
         {
             return false;
         }
-        let value = |k: usize| {
-            let i = at[k] as usize;
-            (i != 0)
-                .then(|| w.list[i - 1].num.map(|n| n.value))
-                .flatten()
-        };
+        let value = |k: usize| (at[k] != 0).then_some(w.val[k]);
         let before = self.st.pos;
         let Some(cycle) = self.cycle_lean((start, line), [value(0), value(1)], l, &mut buf.holes)
         else {

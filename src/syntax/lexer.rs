@@ -571,7 +571,7 @@ fn fast<W: WordSink, const TOKENS: bool>(
                 i = line_end(src, i);
                 token(tokens, TokenKind::Comment, start, i);
             }
-            _ if b.is_ascii_alphabetic() => {
+            b'A'..=b'Z' | b'a'..=b'z' => {
                 // One letter and a number right after it; `o` words and letters followed
                 // by anything else (no digit right after the letter, or a number with
                 // spaces inside) go the general way.
@@ -582,7 +582,9 @@ fn fast<W: WordSink, const TOKENS: bool>(
                     return Err(start);
                 };
                 i = num.end as usize;
-                if i < n && (src[i] == b'.' || src[i].is_ascii_digit()) {
+                // A second point (`X1.2.3`) is malformed; no digit follows the number
+                // (its digit runs end at a byte that is none, or at `n`).
+                if src.get(i) == Some(&b'.') {
                     return Err(start);
                 }
                 token(tokens, TokenKind::Word, start, i);

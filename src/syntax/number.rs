@@ -156,7 +156,7 @@ pub(super) fn scan_plain(
 fn digit_run(src: &[u8], mut i: usize, end: usize, mut m: u64) -> (usize, u64) {
     let s = &src[..end.min(src.len())];
     let digit = |b: u8| {
-        let d = b.wrapping_sub(b'0');
+        let d = u32::from(b).wrapping_sub(u32::from(b'0'));
         (d <= 9).then_some(u64::from(d))
     };
     while let Some(&[a, b, c, d]) = s.get(i..i + 4) {
