@@ -345,17 +345,19 @@ impl Interp<'_> {
         Some(LeanCycle { code, z, r })
     }
 
-    /// [`Interp::cycle`] for a block of coordinates alone without Z and R, in the lean
-    /// cycle `l` (the state [`Interp::lean_cycle`] found, which such blocks do not
-    /// change): the hole at the block's X and Y (`xy`, the values of its X and Y words,
-    /// `None` where the block has none) with the stored Z and R, as the general way
-    /// drills it; the block is at `start` on `line`. `None` (nothing changed) where X or
-    /// Y is still unknown: the general way says so.
+    /// [`Interp::cycle`] for a block of coordinates alone, in the lean cycle `l` (the
+    /// state [`Interp::lean_cycle`] found): the hole at the block's X and Y (`xy`, the
+    /// values of its X and Y words, `None` where the block has none) with its Z and R
+    /// (`zr`, likewise) or the stored ones, as the general way drills it; the block is
+    /// at `start` on `line`. A Z or R given is stored as the cycle's (the caller takes
+    /// the lean cycle again). `None` (nothing changed) where X or Y is still unknown or
+    /// R is below Z: the general way says so.
     #[inline(always)]
     pub(super) fn cycle_lean(
         &mut self,
         (start, line): (usize, u32),
         xy: [Option<f64>; 2],
+        zr: [Option<f64>; 2],
         l: LeanCycle,
         holes: &mut Vec<DrillPoint>,
     ) -> Option<CycleExec> {
@@ -363,9 +365,19 @@ impl Interp<'_> {
         let (Some(x), Some(y)) = (xy[0].or(pos[0]), xy[1].or(pos[1])) else {
             return None;
         };
+        let (z, r) = (zr[0].unwrap_or(l.z), zr[1].unwrap_or(l.r));
+        if r < z {
+            return None;
+        }
         // The general way adds the (zero) step of the repeat: `-0.` becomes `0.` there.
         let (x, y) = (x + 0.0, y + 0.0);
-        let mut inherited = inherit::Z | inherit::R;
+        let mut inherited = 0;
+        if zr[0].is_none() {
+            inherited |= inherit::Z;
+        }
+        if zr[1].is_none() {
+            inherited |= inherit::R;
+        }
         if xy[0].is_none() {
             inherited |= inherit::X;
         }
@@ -379,14 +391,19 @@ impl Interp<'_> {
             inherited,
             repeat: 0,
         };
-        self.emit(holes, at, [x, y, l.z, l.r]);
-        let clear = self.clearance(l.r, self.st.initial_level);
+        self.emit(holes, at, [x, y, z, r]);
+        let clear = self.clearance(r, self.st.initial_level);
         self.st.pos = [Some(x), Some(y), clear];
+        if zr[0].is_some() || zr[1].is_some() {
+            self.st.cycle_z = Some(z);
+            self.st.cycle_r = Some(r);
+            self.st.cycle_data_inc = self.st.incremental;
+        }
         Some(CycleExec {
             code: l.code,
             series_start: false,
-            r: l.r,
-            z: l.z,
+            r,
+            z,
             r_base: 0.0,
             repeat: 1,
             retract_r: self.st.retract_r,

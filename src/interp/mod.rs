@@ -610,9 +610,7 @@ impl Interp<'_> {
         let plain = self.coordinates_only(buf.kinds, &buf.words, &mut bw);
         // A block of X and Y alone drills in the lean cycle, if the state is in one;
         // after any other block the state is asked again.
-        let lean = self
-            .lean
-            .filter(|_| plain && bw.axis[2].is_none() && bw.r_word.is_none());
+        let lean = self.lean.filter(|_| plain);
         let mut leaned = false;
         if !plain {
             self.lean = None;
@@ -656,9 +654,12 @@ impl Interp<'_> {
         let mut in_hole = false;
         if let Motion::Cycle(code) = self.st.motion {
             if bw.has_cycle_code() || bw.has_axis() {
-                cycle_exec = lean.and_then(|l| self.cycle_lean((start, line), b.xy(&bw), l, holes));
-                leaned = cycle_exec.is_some();
-                if !leaned {
+                let zr = [b.value(bw.axis[2]), b.value(bw.r_word)];
+                cycle_exec =
+                    lean.and_then(|l| self.cycle_lean((start, line), b.xy(&bw), zr, l, holes));
+                // A new Z or R: the lean cycle is taken again after the block.
+                leaned = cycle_exec.is_some() && zr == [None; 2];
+                if cycle_exec.is_none() {
                     cycle_exec = if self.cycle_refused(&b, &bw, code) {
                         None
                     } else {
@@ -738,8 +739,9 @@ impl Interp<'_> {
         }
     }
 
-    /// The usual block of a cycle series, whole: X and/or Y alone (literal, with a
-    /// point or zero; block numbers beside them) in the lean cycle ([`Interp::lean`]),
+    /// The usual block of a cycle series, whole: X, Y, Z and R alone (literal, with a
+    /// point or zero; block numbers beside them; at least one of X, Y and Z, so the
+    /// cycle runs) in the lean cycle ([`Interp::lean`]),
     /// no plunge open and no warning due, in a dialect that takes X, Y, Z, R and N as
     /// they stand, all as cycle words, and has no drilling calls. Drilled by
     /// [`Interp::cycle_lean`] and shown to `obs` as [`Interp::block`] shows it, without
@@ -761,8 +763,7 @@ impl Interp<'_> {
         let w = &buf.words;
         let at = w.at;
         if !w.plain
-            || at[2] != 0
-            || at[3] != 0
+            || (at[2] | at[3]) != 0
             || (at[0] | at[1]) == 0
             || buf.kinds.any(words::NOT_PLAIN)
             || self.st.open.is_some()
@@ -772,8 +773,8 @@ impl Interp<'_> {
         }
         let value = |k: usize| (at[k] != 0).then_some(w.val[k]);
         let before = self.st.pos;
-        let Some(cycle) = self.cycle_lean((start, line), [value(0), value(1)], l, &mut buf.holes)
-        else {
+        let xy = [value(0), value(1)];
+        let Some(cycle) = self.cycle_lean((start, line), xy, [None; 2], l, &mut buf.holes) else {
             return false;
         };
         self.seen_content = true;

@@ -440,7 +440,9 @@ fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
         "G83 Z-9. R1. Q1.",
         "X1.2.3",
     ];
-    let coordinates = ["X", "Y", "X- Y", "Y- X", "x", "X-0.", "Y-0.", "N7 X"];
+    let coordinates = [
+        "X", "Y", "X- Y", "Y- X", "x", "X-0.", "Y-0.", "N7 X", "X Z", "X Y Z R", "Z R", "Y r",
+    ];
     let dialects = word_address_dialects();
     let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15u64);
     let mut xy_blocks = 0;
@@ -462,6 +464,14 @@ fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
                     "X- Y" => format!("X-{} Y{}", v(next()), v(next())),
                     "Y- X" => format!("Y-{} X{}", v(next()), v(next())),
                     "N7 X" => format!("N7 X{} Y{}", v(next()), v(next())),
+                    "X Z" => format!("X{} Z-{}", v(next()), v(next())),
+                    "X Y Z R" => {
+                        let (x, y, z, r) = (v(next()), v(next()), v(next()), v(next()));
+                        format!("X{x} Y{y} Z-{z} R{r}")
+                    }
+                    // R below Z now and then: refused, by every way alike.
+                    "Z R" => format!("Z{} R{}", v(next()), v(next())),
+                    "Y r" => format!("Y{} r{}", v(next()), v(next())),
                     other => other.to_string(),
                 };
                 src.push_str(&line);

@@ -325,6 +325,51 @@ const POW10: [f64; 23] = [
 mod tests {
     use super::*;
 
+    /// Every number the usual way reads (a sign, digits, a point, digits: up to 24
+    /// digits, so the long path is read too) has the value Rust's own correctly rounded
+    /// `str::parse::<f64>` gives its text, to the bit, and the digit counts, sign and
+    /// end as written.
+    #[test]
+    fn plain_numbers_read_as_str_parse_reads_them() {
+        let mut next = crate::testing::xorshift(0x6a09_e667_f3bc_c909);
+        let mut long = 0;
+        for _ in 0..300_000 {
+            let r = next();
+            let digits = |n: u64, next: &mut dyn FnMut() -> u64| -> String {
+                (0..n)
+                    .map(|_| char::from(b'0' + (next() % 10) as u8))
+                    .collect()
+            };
+            // Mostly short numbers as programs write them, some long ones.
+            let (ni, nf) = if r.is_multiple_of(16) {
+                (r >> 8 & 15, r >> 12 & 15)
+            } else {
+                (r >> 8 & 3, r >> 12 & 3)
+            };
+            let int = digits(ni, &mut next);
+            let frac = digits(nf, &mut next);
+            let point = nf > 0 || r >> 16 & 1 == 1;
+            let sign = ["", "-", "+"][(r >> 20) as usize % 3];
+            let text = format!("{sign}{int}{}{frac}", if point { "." } else { "" });
+            let with_end = format!("{text} X");
+            let src = with_end.as_bytes();
+            let got = scan_plain(src, 0, src.len(), true, true);
+            if int.is_empty() && frac.is_empty() {
+                assert!(got.is_none(), "{text:?}: {got:?}");
+                continue;
+            }
+            let n = got.unwrap_or_else(|| panic!("{text:?} read as no number"));
+            let want: f64 = text.parse().unwrap();
+            assert_eq!(n.value.to_bits(), want.to_bits(), "{text:?}");
+            assert_eq!(n.range(), 0..text.len(), "{text:?}");
+            assert_eq!((n.int_digits(), n.frac_digits()), (int.len(), frac.len()));
+            assert_eq!(n.has_point(), point, "{text:?}");
+            assert_eq!(n.sign(), sign.bytes().next(), "{text:?}");
+            long += usize::from(int.len() + frac.len() > 15);
+        }
+        assert!(long > 5_000, "{long}");
+    }
+
     /// The two-loop path and the byte-by-byte path read every number alike: the same
     /// end, value and form, on random runs of signs, digits, points, spaces and letters.
     #[test]
