@@ -133,7 +133,7 @@ pub(super) fn scan_plain(
         i = frac_end;
     }
     if spaces_inside && i < end && is_space(src[i]) {
-        let mut j = i;
+        let mut j = i + 1;
         while j < end && is_space(src[j]) {
             j += 1;
         }
