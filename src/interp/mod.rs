@@ -608,8 +608,8 @@ impl Interp<'_> {
         // The usual block (coordinates alone) is sorted without the general checks.
         let mut bw = BlockWords::default();
         let plain = self.coordinates_only(buf.kinds, &buf.words, &mut bw);
-        // A block of X and Y alone drills in the lean cycle, if the state is in one;
-        // after any other block the state is asked again.
+        // A block of coordinates alone drills in the lean cycle, if the state is in
+        // one; after any other block (and one giving Z or R) the state is asked again.
         let lean = self.lean.filter(|_| plain);
         let mut leaned = false;
         if !plain {
@@ -739,9 +739,8 @@ impl Interp<'_> {
         }
     }
 
-    /// The usual block of a cycle series, whole: X, Y, Z and R alone (literal, with a
-    /// point or zero; block numbers beside them; at least one of X, Y and Z, so the
-    /// cycle runs) in the lean cycle ([`Interp::lean`]),
+    /// The usual block of a cycle series, whole: X and/or Y alone (literal, with a
+    /// point or zero; block numbers beside them) in the lean cycle ([`Interp::lean`]),
     /// no plunge open and no warning due, in a dialect that takes X, Y, Z, R and N as
     /// they stand, all as cycle words, and has no drilling calls. Drilled by
     /// [`Interp::cycle_lean`] and shown to `obs` as [`Interp::block`] shows it, without
