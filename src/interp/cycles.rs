@@ -2,8 +2,11 @@
 //! cycle block, and the holes of a cycle series with its K/L repeats.
 
 use super::state::{Emit, Interp, LeanCycle};
-use super::words::BlockWords;
-use super::{inherit, Block, CycleExec, CycleId, DrillPoint, Lossy, Motion, Word, MAX_REPEAT};
+use super::words::{BlockWords, NOT_PLAIN};
+use super::{
+    inherit, Block, BlockView, Buffers, CallView, CycleExec, CycleId, DrillPoint, Lossy, Motion,
+    Observer, Word, MAX_REPEAT,
+};
 use crate::dialect::{Code, CodeName, IncrementalR, ModeSwitch};
 
 /// The Z, R and repeat count a cycle block drills with, as written or inherited.
@@ -409,5 +412,69 @@ impl Interp<'_> {
             retract_r: self.st.retract_r,
             step: [0.0, 0.0],
         })
+    }
+}
+
+impl Interp<'_> {
+    /// The usual block of a cycle series, whole: X and/or Y alone (literal, with a
+    /// point or zero; block numbers beside them) in the lean cycle ([`Interp::lean`]),
+    /// no plunge open and no warning due, in a dialect that takes X, Y, Z, R and N as
+    /// they stand, all as cycle words, and has no drilling calls. Drilled by
+    /// [`Interp::cycle_lean`] and shown to `obs` as [`Interp::block`] shows it, without
+    /// sorting the words into a [`BlockWords`] or going through the checks and steps
+    /// such a block passes untouched. `false` (nothing changed) for any other block,
+    /// which goes the general way.
+    #[inline(always)]
+    pub(super) fn lean_block(
+        &mut self,
+        src: &[u8],
+        start: usize,
+        line: u32,
+        buf: &mut Buffers,
+        obs: &mut impl Observer,
+    ) -> bool {
+        let Some(l) = self.lean else {
+            return false;
+        };
+        let w = &buf.words;
+        let at = w.at;
+        if !w.plain
+            || (at[2] | at[3]) != 0
+            || (at[0] | at[1]) == 0
+            || buf.kinds.any(NOT_PLAIN)
+            || self.st.open.is_some()
+            || self.move_warning_due(true, true) != (false, false)
+        {
+            return false;
+        }
+        let value = |k: usize| (at[k] != 0).then_some(w.val[k]);
+        let before = self.st.pos;
+        let xy = [value(0), value(1)];
+        let Some(cycle) = self.cycle_lean((start, line), xy, [None; 2], l, &mut buf.holes) else {
+            return false;
+        };
+        self.seen_content = true;
+        obs.block(&BlockView {
+            src,
+            tokens: &buf.tokens,
+            words: &buf.words.list,
+            line,
+            start,
+            units: self.st.units,
+            incremental: self.st.incremental,
+            before,
+            after: self.st.pos,
+            motion: Some(self.st.motion),
+            cycle: Some(cycle),
+            holes: &buf.holes,
+            in_hole: false,
+            closes: None,
+            call: self.st.mcall.as_ref().map(|c| CallView {
+                call: c.call,
+                args: c.args.clone(),
+                here: false,
+            }),
+        });
+        true
     }
 }

@@ -13,14 +13,12 @@ mod state;
 mod words;
 
 use crate::dialect::{code_name, Code, CodeName, Dialect};
-use crate::syntax::{
-    lex_line_words, lex_plain_words, Diagnostic, Kinds, Number, Token, TokenKind, WordSink,
-};
+use crate::syntax::{lex_line_words, lex_plain_words, Diagnostic, Kinds, Number, Token, TokenKind};
 use crate::units::Units;
 use serde::Serialize;
 use state::Interp;
 use std::ops::Range;
-use words::BlockWords;
+use words::{BlockWords, WordBuf};
 
 /// How a hole is drilled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -107,75 +105,6 @@ pub struct Word {
     pub tok: usize,
     /// Its value, when it is a literal number.
     pub num: Option<Number>,
-}
-
-/// The words of a block as the lexer hands them over, and what
-/// [`Interp::coordinates_only`] asks of them, noted on the way in: so the usual block's
-/// words are not walked again to find it is coordinates alone.
-#[derive(Default)]
-struct WordBuf {
-    list: Vec<Word>,
-    /// Every word so far is a literal number on X, Y, Z or R written with a point (or
-    /// zero), or on N (a block number). Whether the dialect takes those letters as they
-    /// stand is the interpreter's question ([`Interp::plain_letters`]).
-    plain: bool,
-    /// One more than the index of the last X, Y, Z and R word (0: none).
-    at: [u32; 4],
-    /// The values of those words (where [`WordBuf::at`] names one).
-    val: [f64; 4],
-}
-
-/// [`WordBuf::at`]'s slot of each letter (either case): X, Y, Z, R; 4 for N, 5 for
-/// every other byte.
-const SLOT: [u8; 256] = {
-    let mut t = [5u8; 256];
-    let mut k = 0;
-    while k < 5 {
-        let upper = b"XYZRN"[k];
-        t[upper as usize] = k as u8;
-        t[upper.to_ascii_lowercase() as usize] = k as u8;
-        k += 1;
-    }
-    t
-};
-
-impl WordBuf {
-    /// Empty, for the next block.
-    #[inline]
-    fn clear(&mut self) {
-        self.list.clear();
-        self.plain = true;
-        self.at = [0; 4];
-    }
-
-    /// Word `k` of [`WordBuf::at`], as a word index.
-    #[inline]
-    fn at(&self, k: usize) -> Option<usize> {
-        let v = self.at[k];
-        (v != 0).then(|| v as usize - 1)
-    }
-}
-
-/// The lexer hands each word of a block straight to the block's word buffer.
-impl WordSink for WordBuf {
-    const VALUES: bool = true;
-    #[inline]
-    fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
-        let slot = SLOT[letter as usize] as usize;
-        let letter = letter.to_ascii_uppercase();
-        match num {
-            // Zero is zero in any increment; another whole number is the dialect's
-            // question (least increments).
-            Some(n) if slot < 4 && (n.has_point() || n.value == 0.0) => {
-                // Blocks have fewer than 2^32 words: the source is below 4 GB.
-                self.at[slot] = self.list.len() as u32 + 1;
-                self.val[slot] = n.value;
-            }
-            Some(_) if slot == 4 => {}
-            _ => self.plain = false,
-        }
-        self.list.push(Word { letter, tok, num });
-    }
 }
 
 /// The motion modes of the interpreter.
@@ -737,68 +666,6 @@ impl Interp<'_> {
         if !leaned {
             self.lean = self.lean_cycle();
         }
-    }
-
-    /// The usual block of a cycle series, whole: X and/or Y alone (literal, with a
-    /// point or zero; block numbers beside them) in the lean cycle ([`Interp::lean`]),
-    /// no plunge open and no warning due, in a dialect that takes X, Y, Z, R and N as
-    /// they stand, all as cycle words, and has no drilling calls. Drilled by
-    /// [`Interp::cycle_lean`] and shown to `obs` as [`Interp::block`] shows it, without
-    /// sorting the words into a [`BlockWords`] or going through the checks and steps
-    /// such a block passes untouched. `false` (nothing changed) for any other block,
-    /// which goes the general way.
-    #[inline(always)]
-    fn lean_block(
-        &mut self,
-        src: &[u8],
-        start: usize,
-        line: u32,
-        buf: &mut Buffers,
-        obs: &mut impl Observer,
-    ) -> bool {
-        let Some(l) = self.lean else {
-            return false;
-        };
-        let w = &buf.words;
-        let at = w.at;
-        if !w.plain
-            || (at[2] | at[3]) != 0
-            || (at[0] | at[1]) == 0
-            || buf.kinds.any(words::NOT_PLAIN)
-            || self.st.open.is_some()
-            || self.move_warning_due(true, true) != (false, false)
-        {
-            return false;
-        }
-        let value = |k: usize| (at[k] != 0).then_some(w.val[k]);
-        let before = self.st.pos;
-        let xy = [value(0), value(1)];
-        let Some(cycle) = self.cycle_lean((start, line), xy, [None; 2], l, &mut buf.holes) else {
-            return false;
-        };
-        self.seen_content = true;
-        obs.block(&BlockView {
-            src,
-            tokens: &buf.tokens,
-            words: &buf.words.list,
-            line,
-            start,
-            units: self.st.units,
-            incremental: self.st.incremental,
-            before,
-            after: self.st.pos,
-            motion: Some(self.st.motion),
-            cycle: Some(cycle),
-            holes: &buf.holes,
-            in_hole: false,
-            closes: None,
-            call: self.st.mcall.as_ref().map(|c| CallView {
-                call: c.call,
-                args: c.args.clone(),
-                here: false,
-            }),
-        });
-        true
     }
 
     /// A block whose first token is `%` (at `r`). Only `%` alone (plus spaces) is the

@@ -3,10 +3,79 @@
 //! value that the motion, cycle and call parts read.
 
 use super::state::Interp;
-use super::{Lossy, Motion, Word, WordBuf};
+use super::{Lossy, Motion, Word};
 use crate::dialect::{code_of, Code, IntegerCoordinates};
-use crate::syntax::{Kinds, Number, Token, TokenKind};
+use crate::syntax::{Kinds, Number, Token, TokenKind, WordSink};
 use crate::units::Units;
+
+/// The words of a block as the lexer hands them over, and what
+/// [`Interp::coordinates_only`] asks of them, noted on the way in: so the usual block's
+/// words are not walked again to find it is coordinates alone.
+#[derive(Default)]
+pub(super) struct WordBuf {
+    pub(super) list: Vec<Word>,
+    /// Every word so far is a literal number on X, Y, Z or R written with a point (or
+    /// zero), or on N (a block number). Whether the dialect takes those letters as they
+    /// stand is the interpreter's question ([`Interp::plain_letters`]).
+    pub(super) plain: bool,
+    /// One more than the index of the last X, Y, Z and R word (0: none).
+    pub(super) at: [u32; 4],
+    /// The values of those words (where [`WordBuf::at`] names one).
+    pub(super) val: [f64; 4],
+}
+
+/// [`WordBuf::at`]'s slot of each letter (either case): X, Y, Z, R; 4 for N, 5 for
+/// every other byte.
+const SLOT: [u8; 256] = {
+    let mut t = [5u8; 256];
+    let mut k = 0;
+    while k < 5 {
+        let upper = b"XYZRN"[k];
+        t[upper as usize] = k as u8;
+        t[upper.to_ascii_lowercase() as usize] = k as u8;
+        k += 1;
+    }
+    t
+};
+
+impl WordBuf {
+    /// Empty, for the next block.
+    #[inline]
+    pub(super) fn clear(&mut self) {
+        self.list.clear();
+        self.plain = true;
+        self.at = [0; 4];
+    }
+
+    /// Word `k` of [`WordBuf::at`], as a word index.
+    #[inline]
+    pub(super) fn at(&self, k: usize) -> Option<usize> {
+        let v = self.at[k];
+        (v != 0).then(|| v as usize - 1)
+    }
+}
+
+/// The lexer hands each word of a block straight to the block's word buffer.
+impl WordSink for WordBuf {
+    const VALUES: bool = true;
+    #[inline]
+    fn word(&mut self, tok: usize, letter: u8, num: Option<Number>) {
+        let slot = SLOT[letter as usize] as usize;
+        let letter = letter.to_ascii_uppercase();
+        match num {
+            // Zero is zero in any increment; another whole number is the dialect's
+            // question (least increments).
+            Some(n) if slot < 4 && (n.has_point() || n.value == 0.0) => {
+                // Blocks have fewer than 2^32 words: the source is below 4 GB.
+                self.at[slot] = self.list.len() as u32 + 1;
+                self.val[slot] = n.value;
+            }
+            Some(_) if slot == 4 => {}
+            _ => self.plain = false,
+        }
+        self.list.push(Word { letter, tok, num });
+    }
+}
 
 /// A Sinumerik drilling call written in a block.
 #[derive(Clone, Copy, Default)]
