@@ -80,22 +80,28 @@ impl<'a> Evaluator<'a> {
     pub(super) fn target(&mut self, h: &DrillPoint) -> Target {
         let (models, su, offset) = (self.models, self.su, self.offset);
         let refused = &mut self.refused;
+        // The flags as text only for the records that show them; else whether any.
+        let keep = self.holes.is_some();
+        let mut flags = Vec::new();
+        let mut flagged = false;
         let to_side = h.units.factor_to(su);
         let to_prog = su.factor_to(h.units);
         let p = Vec3::new(h.x, h.y, h.z) * to_side;
-        let mut flags = Vec::new();
         let (mut extrapolated, mut clamped) = (false, false);
         let (mut ds, mut dg) = (Vec3::zeros(), Vec3::zeros());
         let (mut wp_field, mut sd) = (Vec3::zeros(), Vec3::zeros());
         if let Some(w) = &models.workpiece {
-            match w.correction(p) {
+            match w.parts(p) {
                 Ok(c) => {
                     ds = c.ds;
                     dg = c.dg;
                     wp_field = c.field;
                     sd = c.sd;
-                    flags.extend(c.flags.iter().map(|f| f.to_string()));
-                    for f in &c.flags {
+                    for f in c.flags.iter() {
+                        flagged = true;
+                        if keep {
+                            flags.push(f.to_string());
+                        }
                         match f {
                             PointFlag::LatticeExtrapolated { .. }
                             | PointFlag::SupportsExtrapolated { .. } => extrapolated = true,
@@ -120,18 +126,22 @@ impl<'a> Evaluator<'a> {
                     let (af, asd) = a.field_at(&c);
                     axis_field = -af;
                     sd = sd.zip_map(&asd, |a, b| a.hypot(b));
-                    match flag {
+                    let text = match flag {
                         Some(AxisFlag::Extrapolated { distance }) => {
                             extrapolated = true;
-                            flags.push(format!(
-                                "{distance:.3} outside the tracker box, extrapolated"
-                            ))
+                            Some((distance, "extrapolated"))
                         }
                         Some(AxisFlag::Clamped { distance }) => {
                             clamped = true;
-                            flags.push(format!("{distance:.3} outside the tracker box, clamped"))
+                            Some((distance, "clamped"))
                         }
-                        None => {}
+                        None => None,
+                    };
+                    if let Some((distance, how)) = text {
+                        flagged = true;
+                        if keep {
+                            flags.push(format!("{distance:.3} outside the tracker box, {how}"));
+                        }
                     }
                 }
                 Err(e) => refused.push(format!("hole {} (line {}): [axis]: {e}", h.index, h.line)),
@@ -153,13 +163,19 @@ impl<'a> Evaluator<'a> {
         let magnitude = total.norm();
         let sigma = sd.norm() * to_prog;
         if let Some(limit) = self.max_uncertainty {
-            flags.extend(uncertainty_flag(sigma * to_side, limit, su));
+            // Formatted only for a hole over the limit (a rare one).
+            if let Some(f) = uncertainty_flag(sigma * to_side, limit, su) {
+                flagged = true;
+                if keep {
+                    flags.push(f);
+                }
+            }
         }
         let corrected = [target.x, target.y, target.z, dr];
         let seen = Seen {
             magnitude,
             sigma,
-            flagged: !flags.is_empty(),
+            flagged,
             extrapolated,
             clamped,
         };

@@ -220,6 +220,44 @@ impl PointCorrection {
     }
 }
 
+/// The flags of one point: at most one of the bilinear surface and one of the sag, in
+/// that order (a fixed-size value, so a correction is made without an allocation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Flags {
+    lattice: Option<PointFlag>,
+    supports: Option<PointFlag>,
+}
+
+impl Flags {
+    /// The flags, lattice first.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &PointFlag> {
+        self.lattice.iter().chain(self.supports.iter())
+    }
+}
+
+/// [`PointCorrection`] as the job evaluates it per hole: the same values, its flags in
+/// a [`Flags`] (no `Vec`), `Copy`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Parts {
+    pub(crate) ds: Vec3,
+    pub(crate) dg: Vec3,
+    pub(crate) flags: Flags,
+    pub(crate) field: Vec3,
+    pub(crate) sd: Vec3,
+}
+
+impl Parts {
+    fn into_correction(self) -> PointCorrection {
+        PointCorrection {
+            ds: self.ds,
+            dg: self.dg,
+            flags: self.flags.iter().copied().collect(),
+            field: self.field,
+            sd: self.sd,
+        }
+    }
+}
+
 /// `a.hypot(b)`, without the library call when `a` is zero (no gravity coefficient's
 /// error to combine, the usual case), where the library's answer is `|b|` (C99 F.10.4.3).
 fn hypot(a: f64, b: f64) -> f64 {
@@ -440,8 +478,13 @@ impl WorkpieceFit {
     /// sidecar's solver. Target = `p + ds + dg`.
     /// The residual field, where on, is added (`field`) and its standard deviation
     /// combined with the coefficient's in `sd`.
-    #[inline]
     pub fn correction(&self, p: Vec3) -> Result<PointCorrection, FitError> {
+        self.parts(p).map(Parts::into_correction)
+    }
+
+    /// [`WorkpieceFit::correction`] as [`Parts`] (what the job evaluates per hole).
+    #[inline]
+    pub(crate) fn parts(&self, p: Vec3) -> Result<Parts, FitError> {
         let solver = self.gravity.as_ref().map(|g| g.opts.solver);
         let (mut c, blend) = self.base_parts(p, solver, false)?;
         if let Some(f) = &self.field {
@@ -483,7 +526,8 @@ impl WorkpieceFit {
         solver: Option<SolverKind>,
         extrapolate: bool,
     ) -> Result<PointCorrection, FitError> {
-        self.base_parts(p, solver, extrapolate).map(|(c, _)| c)
+        self.base_parts(p, solver, extrapolate)
+            .map(|(c, _)| c.into_correction())
     }
 
     /// [`WorkpieceFit::base_correction`] and the bilinear blend it used (`None` when
@@ -494,8 +538,8 @@ impl WorkpieceFit {
         p: Vec3,
         solver: Option<SolverKind>,
         extrapolate: bool,
-    ) -> Result<(PointCorrection, Option<Blend>), FitError> {
-        let mut flags = Vec::new();
+    ) -> Result<(Parts, Option<Blend>), FitError> {
+        let mut flags = Flags::default();
         let mut ds = Vec3::zeros();
         let mut sd = Vec3::zeros();
         let mut blend = None;
@@ -508,10 +552,10 @@ impl WorkpieceFit {
             let sp = self.surface.eval(p, outside)?;
             match sp.outside {
                 Some(OutsideFlag::Extrapolated { distance }) => {
-                    flags.push(PointFlag::LatticeExtrapolated { distance })
+                    flags.lattice = Some(PointFlag::LatticeExtrapolated { distance })
                 }
                 Some(OutsideFlag::Clamped { distance }) => {
-                    flags.push(PointFlag::LatticeClamped { distance })
+                    flags.lattice = Some(PointFlag::LatticeClamped { distance })
                 }
                 None => {}
             }
@@ -534,10 +578,10 @@ impl WorkpieceFit {
             let (fh, flag) = g.span.shape(p, outside)?;
             match flag {
                 Some(SupportFlag::Extrapolated { beyond }) => {
-                    flags.push(PointFlag::SupportsExtrapolated { beyond })
+                    flags.supports = Some(PointFlag::SupportsExtrapolated { beyond })
                 }
                 Some(SupportFlag::Clamped { beyond }) => {
-                    flags.push(PointFlag::SupportsClamped { beyond })
+                    flags.supports = Some(PointFlag::SupportsClamped { beyond })
                 }
                 None => {}
             }
@@ -550,7 +594,7 @@ impl WorkpieceFit {
                 sd = (a_sd * g.sag.kept * (fh - corner)).abs() * g.sag.unit.abs();
             }
         }
-        let c = PointCorrection {
+        let c = Parts {
             ds,
             dg,
             flags,

@@ -312,50 +312,75 @@ impl<'s, 'w> Stream<'s, 'w> {
         Ok(())
     }
 
-    /// The usual group (a number replaced inside one line, in the hunk being gathered,
-    /// uncoloured): written straight into the hunk, as [`Stream::close_group`] and
-    /// [`Stream::change`] write it (`-` the old line, `+` the new one), without building
-    /// the new line apart, comparing it whole or counting its lines. Returns whether it
-    /// was that group.
+    /// The usual group (numbers replaced and words inserted inside one line, in the hunk
+    /// being gathered, uncoloured): written straight into the hunk, as
+    /// [`Stream::close_group`] and [`Stream::change`] write it (`-` the old line, `+` the
+    /// new one), without counting its lines or going through the general writer; one
+    /// patch without even building the new line apart. Returns whether it was that
+    /// group.
     fn one_line_change(&mut self, g: &Group) -> std::io::Result<bool> {
-        let [(r, t)] = &g.patches[..] else {
-            return Ok(false);
-        };
         let (old, b) = (self.old, g.bytes.clone());
-        let text = &self.texts.as_bytes()[t.clone()];
+        let texts = self.texts.as_bytes();
         let reach = 2 * self.context + 1;
         let joins = self
             .hunk
             .as_ref()
             .is_some_and(|h| g.lo <= h.last_hi + reach);
-        // One line whose line end the patch leaves alone and whose text adds none: the
-        // new text is one line too, and it differs exactly when the patch's text does.
+        // One line whose line end the patches leave alone and whose texts add none: the
+        // new text is one line too.
         if !self.fast
             || g.lo != g.hi
             || self.color != Color::Never
             || !joins
-            || r.start < b.start
-            || r.end >= b.end
             || old[b.end - 1] != b'\n'
-            || memchr::memchr2(b'\n', b'\r', text).is_some()
+            || g.patches.iter().any(|(r, t)| {
+                r.start < b.start
+                    || r.end >= b.end
+                    || memchr::memchr2(b'\n', b'\r', &texts[t.clone()]).is_some()
+            })
         {
             return Ok(false);
         }
-        if *text == old[r.clone()] {
-            return Ok(true);
+        match &g.patches[..] {
+            // One patch: the line differs exactly when the patch's text does.
+            [(r, t)] => {
+                if texts[t.clone()] == old[r.clone()] {
+                    return Ok(true);
+                }
+            }
+            patches => {
+                // The new line, built apart to be compared whole (patches may give the
+                // old line back).
+                self.new.clear();
+                let mut at = b.start;
+                for (r, t) in patches {
+                    self.new.extend_from_slice(&old[at..r.start]);
+                    self.new.extend_from_slice(&texts[t.clone()]);
+                    at = r.end;
+                }
+                self.new.extend_from_slice(&old[at..b.end]);
+                if self.new[..] == old[b.clone()] {
+                    return Ok(true);
+                }
+            }
         }
         if let Some(h) = &self.hunk {
             let (from, gap) = (h.last_end, g.lo - h.last_hi - 1);
             self.context_lines(from, gap, b.start);
         }
-        let text = &self.texts.as_bytes()[t.clone()];
+        let texts = self.texts.as_bytes();
         let buf = self.body.buf();
         buf.push(b'-');
         buf.extend_from_slice(&old[b.clone()]);
         buf.push(b'+');
-        buf.extend_from_slice(&old[b.start..r.start]);
-        buf.extend_from_slice(text);
-        buf.extend_from_slice(&old[r.end..b.end]);
+        match &g.patches[..] {
+            [(r, t)] => {
+                buf.extend_from_slice(&old[b.start..r.start]);
+                buf.extend_from_slice(&texts[t.clone()]);
+                buf.extend_from_slice(&old[r.end..b.end]);
+            }
+            _ => buf.extend_from_slice(&self.new),
+        }
         if let Some(h) = &mut self.hunk {
             h.old_count += 1;
             h.new_count += 1;
@@ -776,7 +801,17 @@ mod tests {
                     break;
                 }
                 let is_line_start = pos == 0 || old[pos - 1] == b'\n';
-                if is_line_start && next(3) == 0 {
+                if !is_line_start && next(5) == 0 {
+                    // Words inserted inside a line (an empty one gives the line back).
+                    let text = match next(3) {
+                        0 => String::new(),
+                        _ => format!(" Z{}", next(100)),
+                    };
+                    patches.push(Patch {
+                        range: pos..pos,
+                        text,
+                    });
+                } else if is_line_start && next(3) == 0 {
                     let nl = ["\n", "\r\n", "\r"][next(3) as usize];
                     patches.push(Patch {
                         range: pos..pos,
