@@ -180,7 +180,7 @@ impl<'a> Evaluator<'a> {
             clamped,
         };
         self.tally.add(h, seen, su, self.max_correction);
-        self.expect.push(&Expect::of(h, corrected));
+        self.expect.push(&Expect::of(h, corrected), Some(v3(total)));
         if let Some(holes) = &mut self.holes {
             let cycle = Self::cycle_name(&mut self.names, self.d, h.cycle);
             holes.push(HoleCorrection {

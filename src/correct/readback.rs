@@ -26,7 +26,7 @@ pub fn verify_with(
 ) -> Result<(), Refusal> {
     let mut expect = Expectations::new(None);
     for h in holes.iter() {
-        expect.push(&Expect::of(&h.hole, h.corrected));
+        expect.push(&Expect::of(&h.hole, h.corrected), Some(h.total));
     }
     read_back(output, d, front, &mut expect, Some(holes)).map(|_| ())
 }
