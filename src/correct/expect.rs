@@ -68,17 +68,18 @@ impl Expect {
     fn write(&self, prev: &Expect, step: &[f64; 4], d: Option<[f64; 3]>, to: &mut Vec<u8>) {
         let mut tag =
             u16::from(self.keeps_approach) << KEEPS | u16::from(self.units == Units::Inch) << INCH;
-        // Coded into a record on the stack and appended whole (a copy of a fixed size,
-        // no call), the unused end cut off again.
-        let mut b = [0u8; Expect::MAX];
-        let mut n = 2;
+        // Appended piece by piece, each of a fixed size (a store, no call), the tag
+        // filled in last; into room made first (a record is short).
+        to.reserve(Expect::MAX);
+        let start = to.len();
+        to.extend_from_slice(&[0; 2]);
         let next =
             self.index == prev.index.wrapping_add(1) && self.line == prev.line.wrapping_add(1);
         if next {
             tag |= 1 << NEXT;
         } else {
-            n += varint(&mut b[n..], self.index as i64 - prev.index as i64);
-            n += varint(&mut b[n..], i64::from(self.line) - i64::from(prev.line));
+            varint(to, self.index as i64 - prev.index as i64);
+            varint(to, i64::from(self.line) - i64::from(prev.line));
         }
         for k in 0..4 {
             let v = self.orig[k].to_bits();
@@ -87,8 +88,7 @@ impl Expect {
             } else if v == (prev.orig[k] + step[k]).to_bits() {
                 STEP
             } else {
-                b[n..n + 8].copy_from_slice(&self.orig[k].to_le_bytes());
-                n += 8;
+                to.extend_from_slice(&self.orig[k].to_le_bytes());
                 OWN
             };
             tag |= code << (2 * k);
@@ -101,20 +101,16 @@ impl Expect {
             Some(d) => {
                 tag |= 1 << MOVED;
                 for v in d {
-                    b[n..n + 8].copy_from_slice(&v.to_le_bytes());
-                    n += 8;
+                    to.extend_from_slice(&v.to_le_bytes());
                 }
             }
             None => {
                 for v in &self.corrected {
-                    b[n..n + 8].copy_from_slice(&v.to_le_bytes());
-                    n += 8;
+                    to.extend_from_slice(&v.to_le_bytes());
                 }
             }
         }
-        b[..2].copy_from_slice(&tag.to_le_bytes());
-        to.extend_from_slice(&b);
-        to.truncate(to.len() - (Expect::MAX - n));
+        to[start..start + 2].copy_from_slice(&tag.to_le_bytes());
     }
 
     /// The longest record: tag, two varints, eight coordinates.
@@ -188,17 +184,14 @@ const INCH: u16 = 9;
 const NEXT: u16 = 10;
 const MOVED: u16 = 11;
 
-/// A zig-zag varint at the start of `to` (10 bytes at most); returns its length.
-fn varint(to: &mut [u8], v: i64) -> usize {
+/// Appends a zig-zag varint (10 bytes at most).
+fn varint(to: &mut Vec<u8>, v: i64) {
     let mut z = ((v << 1) ^ (v >> 63)) as u64;
-    let mut n = 0;
     while z >= 0x80 {
-        to[n] = (z as u8) | 0x80;
+        to.push((z as u8) | 0x80);
         z >>= 7;
-        n += 1;
     }
-    to[n] = z as u8;
-    n + 1
+    to.push(z as u8);
 }
 
 fn read_varint(b: &[u8], at: &mut usize) -> Option<i64> {

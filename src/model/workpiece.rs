@@ -483,7 +483,10 @@ impl WorkpieceFit {
     }
 
     /// [`WorkpieceFit::correction`] as [`Parts`] (what the job evaluates per hole).
-    #[inline]
+    /// Inlined into its caller with [`WorkpieceFit::base_parts`], so the parts are not
+    /// handed back through memory (a copy right after the stores that wrote it waits for
+    /// them).
+    #[inline(always)]
     pub(crate) fn parts(&self, p: Vec3) -> Result<Parts, FitError> {
         let solver = self.gravity.as_ref().map(|g| g.opts.solver);
         let (mut c, blend) = self.base_parts(p, solver, false)?;
@@ -532,7 +535,7 @@ impl WorkpieceFit {
 
     /// [`WorkpieceFit::base_correction`] and the bilinear blend it used (`None` when
     /// `[bilinear]` is off).
-    #[inline]
+    #[inline(always)]
     fn base_parts(
         &self,
         p: Vec3,
