@@ -22,6 +22,9 @@ pub(super) struct Evaluator<'a> {
     models: &'a Models,
     /// The sidecar's units.
     su: Units,
+    /// From a hole's units (mm, inch) to the sidecar's and back: two divisions made once,
+    /// not per hole.
+    factors: [(f64, f64); 2],
     /// `[limits] max_correction` and `max_uncertainty`.
     max_correction: Option<f64>,
     max_uncertainty: Option<f64>,
@@ -51,6 +54,8 @@ impl<'a> Evaluator<'a> {
             d,
             models,
             su: sidecar.units,
+            factors: [Units::Mm, Units::Inch]
+                .map(|u| (u.factor_to(sidecar.units), sidecar.units.factor_to(u))),
             max_correction: sidecar.limits.max_correction,
             max_uncertainty: sidecar.limits.max_uncertainty,
             offset: sidecar
@@ -84,8 +89,7 @@ impl<'a> Evaluator<'a> {
         let keep = self.holes.is_some();
         let mut flags = Vec::new();
         let mut flagged = false;
-        let to_side = h.units.factor_to(su);
-        let to_prog = su.factor_to(h.units);
+        let (to_side, to_prog) = self.factors[usize::from(h.units == Units::Inch)];
         let p = Vec3::new(h.x, h.y, h.z) * to_side;
         let (mut extrapolated, mut clamped) = (false, false);
         let (mut ds, mut dg) = (Vec3::zeros(), Vec3::zeros());
@@ -173,13 +177,14 @@ impl<'a> Evaluator<'a> {
         }
         let corrected = [target.x, target.y, target.z, dr];
         let seen = Seen {
+            to_side,
             magnitude,
             sigma,
             flagged,
             extrapolated,
             clamped,
         };
-        self.tally.add(h, seen, su, self.max_correction);
+        self.tally.add(h, seen, self.max_correction);
         self.expect.push(&Expect::of(h, corrected), Some(v3(total)));
         if let Some(holes) = &mut self.holes {
             let cycle = Self::cycle_name(&mut self.names, self.d, h.cycle);

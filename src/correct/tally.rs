@@ -62,6 +62,8 @@ impl Sums {
 
 /// What the tally counts of one hole: |correction| and σ in program units, and its flags.
 pub(crate) struct Seen {
+    /// The factor from the hole's units to the sidecar's.
+    pub(crate) to_side: f64,
     pub(crate) magnitude: f64,
     pub(crate) sigma: f64,
     pub(crate) flagged: bool,
@@ -81,11 +83,11 @@ impl Tally {
     /// How many of the worst holes a limits refusal names.
     pub(crate) const WORST: usize = 5;
 
-    /// Counts one evaluated hole; `su` is the sidecar's units, `limit` its `[limits]
-    /// max_correction`.
+    /// Counts one evaluated hole; `limit` is the sidecar's `[limits] max_correction`.
     #[inline]
-    pub(crate) fn add(&mut self, h: &DrillPoint, seen: Seen, su: Units, limit: Option<f64>) {
+    pub(crate) fn add(&mut self, h: &DrillPoint, seen: Seen, limit: Option<f64>) {
         let Seen {
+            to_side,
             magnitude,
             sigma,
             flagged,
@@ -98,7 +100,6 @@ impl Tally {
             Some(u) if u != h.units => self.mixed_units = true,
             Some(_) => {}
         }
-        let to_side = h.units.factor_to(su);
         self.own.add(magnitude, sigma);
         self.side.add(magnitude * to_side, sigma * to_side);
         self.flagged += usize::from(flagged);

@@ -547,7 +547,9 @@ impl BilinearSurface {
     }
 
     /// Evaluates the error surface at `p`, following `outside` for points beyond the
-    /// lattice. Every such point is flagged; `Refuse` returns an error.
+    /// lattice. Every such point is flagged; `Refuse` returns an error. Inlined, so the
+    /// job's per-hole evaluation gets the point in registers, not through memory.
+    #[inline(always)]
     pub fn eval(&self, p: Vec3, outside: Outside) -> Result<SurfacePoint, OutsideLattice> {
         let p2 = [p[self.axes[0]], p[self.axes[1]]];
         const EPS: f64 = 1e-9;
@@ -578,6 +580,7 @@ impl BilinearSurface {
         }
     }
 
+    #[inline(always)]
     fn blend(&self, patch: &Patch, uv: [f64; 2], outside: Option<OutsideFlag>) -> SurfacePoint {
         let w = weights(uv[0], uv[1]);
         let mut ds = Vec3::zeros();
