@@ -128,14 +128,14 @@ pub fn unified(
     out
 }
 
-/// The patches of one changed run of old lines, gathered until no later patch joins it.
+/// One changed run of old lines, gathered until no later patch joins it (its patches
+/// are [`Stream::patches`]).
+#[derive(Clone)]
 struct Group {
     /// First and last old line (0-based, inclusive) and their bytes.
     lo: usize,
     hi: usize,
     bytes: Range<usize>,
-    /// (range on the old bytes, text in [`Stream::texts`]), in order.
-    patches: Vec<(Range<usize>, Range<usize>)>,
 }
 
 /// The hunk being written: its body waits (in a [`Spill`]) for the header's counts.
@@ -167,8 +167,10 @@ pub(crate) struct Stream<'s, 'w> {
     /// The line the cursor is on: its number and bytes.
     cur: (usize, Range<usize>),
     group: Option<Group>,
-    /// A closed group's list, kept for the next (no allocation per changed line).
-    spare: Vec<(Range<usize>, Range<usize>)>,
+    /// The open group's patches: (range on the old bytes, text in [`Stream::texts`]), in
+    /// order; one list for every group (no allocation, nor a move of the list, per
+    /// changed line).
+    patches: Vec<(Range<usize>, Range<usize>)>,
     texts: String,
     /// The open group's new text (rebuilt when it closes; for an empty program, all of it).
     new: Vec<u8>,
@@ -203,7 +205,7 @@ impl<'s, 'w> Stream<'s, 'w> {
             color,
             cur: (0, 0..first_end),
             group: None,
-            spare: Vec::new(),
+            patches: Vec::new(),
             texts: String::new(),
             new: Vec::new(),
             hunk: None,
@@ -253,21 +255,19 @@ impl<'s, 'w> Stream<'s, 'w> {
                     }
                     let t = self.texts.len();
                     self.texts.push_str(text);
-                    g.patches.push((range, t..self.texts.len()));
+                    self.patches.push((range, t..self.texts.len()));
                     return Ok(());
                 }
                 Some(_) => self.close_group()?,
                 None => {
                     self.texts.clear();
                     self.texts.push_str(text);
-                    let mut patches = std::mem::take(&mut self.spare);
-                    patches.clear();
-                    patches.push((range, 0..self.texts.len()));
+                    self.patches.clear();
+                    self.patches.push((range, 0..self.texts.len()));
                     self.group = Some(Group {
                         lo,
                         hi,
                         bytes: a.start..b.end,
-                        patches,
                     });
                     return Ok(());
                 }
@@ -279,17 +279,24 @@ impl<'s, 'w> Stream<'s, 'w> {
     /// ends its last line: an insert whose line end is a lone CR, at the start of the
     /// next line) takes the next old line into it and leaves it open.
     fn close_group(&mut self) -> std::io::Result<()> {
-        let Some(mut g) = self.group.take() else {
-            return Ok(());
+        // Field by field (a copy of the whole would wait for the stores of the last
+        // patch that widened it).
+        let mut g = match &self.group {
+            Some(g) => Group {
+                lo: g.lo,
+                hi: g.hi,
+                bytes: g.bytes.start..g.bytes.end,
+            },
+            None => return Ok(()),
         };
+        self.group = None;
         if self.one_line_change(&g)? {
-            self.spare = g.patches;
             return Ok(());
         }
         let old = self.old;
         self.new.clear();
         let mut at = g.bytes.start;
-        for (r, t) in &g.patches {
+        for (r, t) in &self.patches {
             let s = r.start.clamp(at, old.len());
             self.new.extend_from_slice(&old[at..s]);
             self.new.extend_from_slice(self.texts[t.clone()].as_bytes());
@@ -305,7 +312,6 @@ impl<'s, 'w> Stream<'s, 'w> {
             return Ok(());
         }
         let changed = self.new[..] != old[g.bytes.clone()];
-        self.spare = g.patches;
         if changed {
             self.change(g.lo, g.hi, g.bytes)?;
         }
@@ -333,7 +339,7 @@ impl<'s, 'w> Stream<'s, 'w> {
             || self.color != Color::Never
             || !joins
             || old[b.end - 1] != b'\n'
-            || g.patches.iter().any(|(r, t)| {
+            || self.patches.iter().any(|(r, t)| {
                 r.start < b.start
                     || r.end >= b.end
                     || memchr::memchr2(b'\n', b'\r', &texts[t.clone()]).is_some()
@@ -341,7 +347,7 @@ impl<'s, 'w> Stream<'s, 'w> {
         {
             return Ok(false);
         }
-        match &g.patches[..] {
+        match &self.patches[..] {
             // One patch: the line differs exactly when the patch's text does.
             [(r, t)] => {
                 if texts[t.clone()] == old[r.clone()] {
@@ -373,7 +379,7 @@ impl<'s, 'w> Stream<'s, 'w> {
         buf.push(b'-');
         buf.extend_from_slice(&old[b.clone()]);
         buf.push(b'+');
-        match &g.patches[..] {
+        match &self.patches[..] {
             [(r, t)] => {
                 buf.extend_from_slice(&old[b.start..r.start]);
                 buf.extend_from_slice(&texts[t.clone()]);
