@@ -65,6 +65,7 @@ impl Expect {
     /// coordinates). Then the coordinates written out, 8 bytes each. Every form is
     /// chosen only where decoding gives the same bits back. A grid's hole takes 26
     /// bytes.
+    #[inline(always)]
     fn write(&self, prev: &Expect, step: &[f64; 4], d: Option<[f64; 3]>, to: &mut Vec<u8>) {
         let mut tag =
             u16::from(self.keeps_approach) << KEEPS | u16::from(self.units == Units::Inch) << INCH;
@@ -237,8 +238,10 @@ impl Expectations {
 
     /// Appends `e`; `d`: the correction its corrected position is the programmed one
     /// moved by ([`rewrite::Target::moved`](crate::rewrite::Target::moved)), which
-    /// codes it shorter.
-    #[inline]
+    /// codes it shorter. Inlined with [`Expect::write`] into the evaluator, so the
+    /// record's fields come in registers (read back from the record just stored, they
+    /// waited for the stores).
+    #[inline(always)]
     pub(crate) fn push(&mut self, e: &Expect, d: Option<[f64; 3]>) {
         e.write(&self.last, &self.step, d, self.spill.buf());
         for k in 0..4 {
