@@ -306,7 +306,9 @@ impl Patch {
 
     /// Inverts `S0(u, v) = p`: the closed form of the quadratic in `v`, then Newton
     /// steps to polish (and to recover when far outside the patch the quadratic has no
-    /// real root).
+    /// real root). Inlined: the point comes in registers (through memory, its load
+    /// waited for the two stores that made it).
+    #[inline(always)]
     fn invert(&self, p: [f64; 2]) -> [f64; 2] {
         let Inverse {
             e,
