@@ -269,7 +269,8 @@ impl Expectations {
             left: self.count,
             last: Expect::START,
             step: [0.0; 4],
-            buf: vec![0; 1 << 16],
+            // Large reads (the scratch file is read straight into it).
+            buf: vec![0; 1 << 18],
             at: 0,
             end: 0,
         })

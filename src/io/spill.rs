@@ -79,16 +79,14 @@ impl Spill {
     }
 
     /// Everything held, in order, as a reader (the store from its start, then the
-    /// buffer); the buffer is not emptied.
+    /// buffer); the buffer is not emptied. Unbuffered: the reader reads in large pieces
+    /// of its own (a buffer here would copy every byte once more).
     pub(crate) fn reader(&mut self) -> std::io::Result<impl Read + '_> {
         let stored: Box<dyn Read + '_> = match &mut self.store {
             Some(store) if self.spilled > 0 => {
                 store.flush()?;
                 store.seek(SeekFrom::Start(0))?;
-                Box::new(std::io::BufReader::with_capacity(
-                    1 << 16,
-                    (&mut **store).take(self.spilled),
-                ))
+                Box::new((&mut **store).take(self.spilled))
             }
             _ => Box::new(std::io::empty()),
         };
