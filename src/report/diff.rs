@@ -347,16 +347,29 @@ impl<'s, 'w> Stream<'s, 'w> {
         {
             return Ok(false);
         }
-        match &self.patches[..] {
+        // Whether the new line was built apart (in `new`).
+        let built = match &self.patches[..] {
             // One patch: the line differs exactly when the patch's text does.
             [(r, t)] => {
                 if texts[t.clone()] == old[r.clone()] {
                     return Ok(true);
                 }
+                false
+            }
+            // Several patches that change the line's length: it differs (the usual
+            // number replaced and words inserted), no comparison needed.
+            patches
+                if patches
+                    .iter()
+                    .map(|(r, t)| t.len() as isize - r.len() as isize)
+                    .sum::<isize>()
+                    != 0 =>
+            {
+                false
             }
             patches => {
-                // The new line, built apart to be compared whole (patches may give the
-                // old line back).
+                // Of the same length: the new line, built apart to be compared whole
+                // (patches may give the old line back).
                 self.new.clear();
                 let mut at = b.start;
                 for (r, t) in patches {
@@ -368,8 +381,9 @@ impl<'s, 'w> Stream<'s, 'w> {
                 if self.new[..] == old[b.clone()] {
                     return Ok(true);
                 }
+                true
             }
-        }
+        };
         if let Some(h) = &self.hunk {
             let (from, gap) = (h.last_end, g.lo - h.last_hi - 1);
             self.context_lines(from, gap, b.start);
@@ -379,13 +393,17 @@ impl<'s, 'w> Stream<'s, 'w> {
         buf.push(b'-');
         buf.extend_from_slice(&old[b.clone()]);
         buf.push(b'+');
-        match &self.patches[..] {
-            [(r, t)] => {
-                buf.extend_from_slice(&old[b.start..r.start]);
+        if built {
+            buf.extend_from_slice(&self.new);
+        } else {
+            // The new line's pieces straight into the hunk.
+            let mut at = b.start;
+            for (r, t) in &self.patches {
+                buf.extend_from_slice(&old[at..r.start]);
                 buf.extend_from_slice(&texts[t.clone()]);
-                buf.extend_from_slice(&old[r.end..b.end]);
+                at = r.end;
             }
-            _ => buf.extend_from_slice(&self.new),
+            buf.extend_from_slice(&old[at..b.end]);
         }
         if let Some(h) = &mut self.hunk {
             h.old_count += 1;
@@ -772,6 +790,37 @@ mod tests {
         }
         s.finish().unwrap();
         out
+    }
+
+    /// Patches inside one line that give it back (a digit removed and put back after
+    /// it) make no change, however the line is written.
+    #[test]
+    fn patches_that_give_a_line_back_change_nothing() {
+        let old = b"G0 X0.\nX12 Y3\nX4\n";
+        let patches = vec![
+            Patch {
+                range: 10..10,
+                text: "2".into(),
+            },
+            Patch {
+                range: 8..10,
+                text: "1".into(),
+            },
+            Patch {
+                range: 15..16,
+                text: "5".into(),
+            },
+        ];
+        let mut sorted = patches.clone();
+        sorted.sort_by_key(|p| crate::rewrite::order_key(&p.range, 0));
+        assert_eq!(crate::rewrite::apply(old, &sorted).unwrap(), b"G0 X0.\nX12 Y3\nX5\n");
+        for context in [0, 1, 3] {
+            let d = unified(old, &patches, "a", "b", context, Color::Never);
+            assert_eq!(d, unified_general(old, &patches, context));
+            let text = String::from_utf8(d).unwrap();
+            assert!(!text.contains("-X12"), "{text}");
+            assert!(text.contains("-X4\n+X5\n"), "{text}");
+        }
     }
 
     /// Random programs (every kind of line end, with or without a last one) and random
