@@ -96,6 +96,16 @@ fn count_lines(text: &[u8]) -> usize {
         + usize::from(!text.is_empty() && !text.ends_with(b"\n"))
 }
 
+/// Whether `text` holds a `\n` or `\r`: byte by byte for a short one (a patch's number
+/// or words: `memchr2`'s set-up costs more there than the bytes), else `memchr2`.
+fn has_line_end(text: &[u8]) -> bool {
+    if text.len() <= 64 {
+        text.iter().any(|&b| b == b'\n' || b == b'\r')
+    } else {
+        memchr::memchr2(b'\n', b'\r', text).is_some()
+    }
+}
+
 /// Whether `text` is one line with its line end (the usual changed run): its first `\n`
 /// is its last byte.
 fn one_line(text: &[u8]) -> bool {
@@ -340,9 +350,7 @@ impl<'s, 'w> Stream<'s, 'w> {
             || !joins
             || old[b.end - 1] != b'\n'
             || self.patches.iter().any(|(r, t)| {
-                r.start < b.start
-                    || r.end >= b.end
-                    || memchr::memchr2(b'\n', b'\r', &texts[t.clone()]).is_some()
+                r.start < b.start || r.end >= b.end || has_line_end(&texts[t.clone()])
             })
         {
             return Ok(false);
@@ -813,7 +821,10 @@ mod tests {
         ];
         let mut sorted = patches.clone();
         sorted.sort_by_key(|p| crate::rewrite::order_key(&p.range, 0));
-        assert_eq!(crate::rewrite::apply(old, &sorted).unwrap(), b"G0 X0.\nX12 Y3\nX5\n");
+        assert_eq!(
+            crate::rewrite::apply(old, &sorted).unwrap(),
+            b"G0 X0.\nX12 Y3\nX5\n"
+        );
         for context in [0, 1, 3] {
             let d = unified(old, &patches, "a", "b", context, Color::Never);
             assert_eq!(d, unified_general(old, &patches, context));
