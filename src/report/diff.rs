@@ -851,6 +851,11 @@ mod tests {
             let mut old = Vec::new();
             for li in 0..n_lines {
                 old.extend_from_slice(format!("X{}.5 Y{}", li, next(100)).as_bytes());
+                if next(5) == 0 {
+                    // A long line (a comment), and patch texts past 64 bytes below.
+                    let n = 40 + next(80) as usize;
+                    old.extend_from_slice(format!(" ({})", "c".repeat(n)).as_bytes());
+                }
                 let last = li + 1 == n_lines;
                 match next(if last { 4 } else { 3 }) {
                     0 => old.push(b'\n'),
@@ -869,8 +874,11 @@ mod tests {
                 let is_line_start = pos == 0 || old[pos - 1] == b'\n';
                 if !is_line_start && next(5) == 0 {
                     // Words inserted inside a line (an empty one gives the line back).
-                    let text = match next(3) {
+                    let text = match next(5) {
                         0 => String::new(),
+                        // Long words, with a line end in them or not.
+                        1 => format!(" ({})", "w".repeat(70)),
+                        2 => format!(" ({})\n(", "w".repeat(70)),
                         _ => format!(" Z{}", next(100)),
                     };
                     patches.push(Patch {
