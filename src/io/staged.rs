@@ -202,9 +202,7 @@ impl Stage {
             StageTo::Memory(v) => return Ok(v.clone()),
             StageTo::File(w) => w.flush().and_then(|_| {
                 let f = w.get_mut().as_file_mut();
-                // Tens of megabytes for a large program: backed by huge pages where
-                // they are on (a page fault per 2 MiB, not per 4 KiB).
-                let mut back = super::large_buffer(f.metadata()?.len() as usize);
+                let mut back = Vec::with_capacity(f.metadata()?.len() as usize);
                 f.seek(SeekFrom::Start(0))?;
                 f.read_to_end(&mut back)?;
                 f.seek(SeekFrom::End(0))?;
