@@ -43,10 +43,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                 };
             }
             self.flush(ctx.insert_at, ins);
-        } else if !self.reposition(
-            [t.x, t.y],
-            v.start..v.tokens.last().map_or(v.start, |t| t.end as usize),
-        ) {
+        } else if !self.reposition([t.x, t.y], v.start..block_end(v)) {
             return;
         }
         let dz = t.z - h.z;

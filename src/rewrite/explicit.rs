@@ -169,7 +169,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
         let dz = t.z - h.z;
         let moved = !(self.same(t.x, h.x) && self.same(t.y, h.y) && self.same(t.z, h.z));
         if moved && c.sideways && !c.out {
-            let range = v.start..v.tokens.last().map_or(v.start, |t| t.end as usize);
+            let range = v.start..block_end(v);
             self.diags.push(if v.cycle.is_some() {
                 Diagnostic::error(range, "a canned cycle starts inside a corrected hole (below the height its plunge started from, with no rapid out of it): its first move would cut sideways".to_string())
                     .with_help("retract along Z with G0 before the cycle")

@@ -123,6 +123,30 @@ pub fn rewrite_into(
     target: impl FnMut(&DrillPoint) -> Target,
     to: &mut dyn Emit,
 ) -> Rewrite {
+    rewrite_lexed::<false>(src, dialect, target, to)
+}
+
+/// The rewriter as the interpreter sees it: with `TOKENS` false (every rewrite) the
+/// usual block comes without its tokens ([`Ctx::tokenless`]); the test that holds that
+/// reading to the tokens' runs it with them too.
+struct Lexed<'r, R, const TOKENS: bool>(&'r mut R);
+
+impl<R: Observer, const T: bool> Observer for Lexed<'_, R, T> {
+    const TOKENS: bool = T;
+
+    #[inline(always)]
+    fn block(&mut self, view: &BlockView<'_>) {
+        self.0.block(view);
+    }
+}
+
+/// [`rewrite_into`], every block lexed with its tokens when `TOKENS` is true.
+fn rewrite_lexed<const TOKENS: bool>(
+    src: &[u8],
+    dialect: &Dialect,
+    target: impl FnMut(&DrillPoint) -> Target,
+    to: &mut dyn Emit,
+) -> Rewrite {
     let mut rw = Rewriter {
         d: dialect,
         target,
@@ -148,7 +172,7 @@ pub fn rewrite_into(
         ),
         decimals: resolution::DecimalsMemo::new(),
     };
-    let out = interp::run(src, dialect, &mut rw);
+    let out = interp::run(src, dialect, &mut Lexed::<_, TOKENS>(&mut rw));
     let mut diagnostics = out.diagnostics;
     diagnostics.append(&mut rw.diags);
     diagnostics.sort_by_key(|d| d.range.start);
@@ -180,6 +204,45 @@ pub fn first_newline(src: &[u8]) -> String {
         Some(i) if src[i] == b'\r' && src.get(i + 1) == Some(&b'\n') => "\r\n".into(),
         Some(i) if src[i] == b'\r' => "\r".into(),
         _ => "\n".into(),
+    }
+}
+
+/// Whether the interpreter showed `v` without its tokens ([`Observer::TOKENS`]): a block
+/// with words and no token (the empty view at the end of the program has neither).
+fn tokenless(v: &BlockView<'_>) -> bool {
+    v.tokens.is_empty() && !v.words.is_empty()
+}
+
+/// The end of block `v`, its line end included (where the next block starts).
+fn block_end(v: &BlockView<'_>) -> usize {
+    if tokenless(v) {
+        let last = v
+            .words
+            .last()
+            .and_then(|w| w.num)
+            .map_or(v.start, |n| n.range().end);
+        line_end_after(v.src, last).0
+    } else {
+        v.tokens.last().map_or(v.start, |t| t.end as usize)
+    }
+}
+
+/// The end of the line that `at` is in, its line end included, and the line end's
+/// range: the first `\n`, `\r\n` or `\r` from `at` (none: the end of the source). The
+/// end of a token-less block from its last word ([`tokenless`]): nothing after it holds
+/// a line end but the line end (a `( )` comment with one inside is not such a block).
+fn line_end_after(src: &[u8], at: usize) -> (usize, Option<Range<usize>>) {
+    match memchr::memchr2(b'\n', b'\r', &src[at..]) {
+        Some(k) => {
+            let at = at + k;
+            let len = if src[at] == b'\r' && src.get(at + 1) == Some(&b'\n') {
+                2
+            } else {
+                1
+            };
+            (at + len, Some(at..at + len))
+        }
+        None => (src.len(), None),
     }
 }
 
@@ -222,6 +285,25 @@ impl Ctx {
                 _ => {}
             }
         }
+        let (insert_at, block_end, newline, spaced, lower) = if tokenless(v) {
+            Self::tokenless(v)
+        } else {
+            Self::from_tokens(v)
+        };
+        Ctx {
+            slots,
+            repeat,
+            insert_at,
+            block_end,
+            newline,
+            spaced,
+            lower,
+        }
+    }
+
+    /// Where words are inserted, the block's end and line end, its spacing and letter
+    /// case, from its tokens.
+    fn from_tokens(v: &BlockView<'_>) -> (usize, usize, Option<Range<usize>>, bool, bool) {
         let insert_at = v
             .tokens
             .iter()
@@ -239,15 +321,36 @@ impl Ctx {
             .map(|w| v.src[v.tokens[w.tok].start as usize].is_ascii_lowercase())
             .unwrap_or(false);
         let nl = v.tokens.last().filter(|t| t.kind == TokenKind::Newline);
-        Ctx {
-            slots,
-            repeat,
-            insert_at,
-            block_end: v.tokens.last().map_or(v.start, |t| t.end as usize),
-            newline: nl.map(|t| t.range()),
-            spaced,
-            lower,
-        }
+        let block_end = v.tokens.last().map_or(v.start, |t| t.end as usize);
+        (insert_at, block_end, nl.map(|t| t.range()), spaced, lower)
+    }
+
+    /// [`Ctx::from_tokens`] for a block the interpreter lexed without its tokens (an
+    /// observer that reads none, [`Observer::TOKENS`]): the usual block of address words
+    /// whose number stands right after the letter, spaces, `( )` comments without a line
+    /// end inside and a `;` comment to the line end, then the line end. Each word's
+    /// token is its letter and number, a space before a word is the end of a space
+    /// token, and the block ends at its first line end after the last word.
+    fn tokenless(v: &BlockView<'_>) -> (usize, usize, Option<Range<usize>>, bool, bool) {
+        let src = v.src;
+        // The letter stands right before its number.
+        let letter_at = |w: &crate::interp::Word| w.num.map_or(v.start, |n| n.range().start - 1);
+        let insert_at = v
+            .words
+            .last()
+            .and_then(|w| w.num)
+            .map_or(v.start, |n| n.range().end);
+        let spaced = v.words.len() < 2
+            || v.words.iter().any(|w| {
+                let at = letter_at(w);
+                at > v.start && matches!(src[at - 1], b' ' | b'\t')
+            });
+        let lower = v
+            .words
+            .first()
+            .is_some_and(|w| src[letter_at(w)].is_ascii_lowercase());
+        let (block_end, newline) = line_end_after(src, insert_at);
+        (insert_at, block_end, newline, spaced, lower)
     }
 }
 
@@ -548,7 +651,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Observer for Rewriter<'_, '_, F> {
         // positioning block an explicit hole may still move and the open hole's moves.
         const BATCH: usize = 64;
         if self.seen_hole && self.patches.len() >= BATCH {
-            let mut mark = v.tokens.last().map_or(v.start, |t| t.end as usize);
+            let mut mark = block_end(v);
             if let Some(pm) = &self.plane {
                 mark = mark.min(pm.start);
             }

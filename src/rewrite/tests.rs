@@ -349,3 +349,150 @@ fn a_plunge_after_g91_repeats_is_where_the_rounded_increments_end() {
     let src = "G21 G17 G90 G80\nG0 X0. Y0. Z10.\nG91 G81 X-32.5 R-8. Z-4. K3\nG1 Z-1. F50.\nG80 G90 G0 Z10.\nM30\n";
     round_trip(src, "fanuc");
 }
+
+/// Counts the blocks an observer that reads no tokens is shown without them.
+#[derive(Default)]
+struct Tokenless(usize);
+
+impl crate::interp::Observer for Tokenless {
+    const TOKENS: bool = false;
+    fn block(&mut self, v: &BlockView<'_>) {
+        self.0 += usize::from(tokenless(v));
+    }
+}
+
+/// A random block for [`the_rewriter_reads_blocks_without_tokens_as_it_reads_them_with`]:
+/// mostly cycle series and explicit holes, written with every spacing, case, comment and
+/// block number the token-less reading has to get right.
+fn random_block(next: &mut impl FnMut() -> u64, d: &Dialect) -> String {
+    const WORDS: [&[&str]; 14] = [
+        &["G99", "G81", "X1.", "Y2.", "Z-5.", "R2.", "F100."],
+        &["G98", "G83", "X-3.5", "Y.5", "Z-8.", "R1.", "Q2."],
+        &["X5."],
+        &["X5.", "Y6."],
+        &["Y-2.5"],
+        &["X+7.25", "Y007.5"],
+        &["X10.", "REPEAT2"],
+        &["G80"],
+        &["G0", "X10.", "Y10."],
+        &["G0", "Z2."],
+        &["G1", "Z-5.", "F100."],
+        &["G0", "Z5."],
+        &["G91"],
+        &["G90"],
+    ];
+    // Sinumerik drills by calls, and has no G-code canned cycles.
+    const CALLS: [&[&str]; 2] = [&["MCALL", "CYCLE81(50,0,2,-5,)"], &["MCALL"]];
+    let mut pick = |n: usize| (next() % n as u64) as usize;
+    let mut k = pick(WORDS.len());
+    let calls = d.repeat_word.is_none();
+    while calls
+        && WORDS[k]
+            .iter()
+            .any(|w| w.starts_with("G8") || w.starts_with("G9"))
+    {
+        k = pick(WORDS.len());
+    }
+    let chosen = match k {
+        0 | 1 if calls => CALLS[k],
+        _ => WORDS[k],
+    };
+    let repeat = d.repeat_word.map_or('K', char::from);
+    let mut words: Vec<String> = chosen
+        .iter()
+        .map(|w| w.replace("REPEAT", &repeat.to_string()))
+        .collect();
+    if pick(4) == 0 {
+        words.insert(0, format!("N{}", 10 * (1 + pick(99))));
+    }
+    if pick(5) == 0 {
+        words = words.into_iter().map(|w| w.to_ascii_lowercase()).collect();
+    } else if pick(8) == 0 {
+        words[0] = words[0].to_ascii_lowercase();
+    }
+    let seps = ["", " ", "  ", "\t", " \t"];
+    let mut line = String::new();
+    if pick(8) == 0 {
+        line.push_str(seps[1 + pick(seps.len() - 1)]);
+    }
+    if pick(16) == 0 {
+        line.push('/');
+    }
+    for (i, w) in words.iter().enumerate() {
+        if i > 0 {
+            // Mostly one way within a block, sometimes mixed.
+            line.push_str(if pick(6) == 0 {
+                seps[pick(seps.len())]
+            } else {
+                " "
+            });
+        }
+        if d.lex.paren_comments && pick(12) == 0 {
+            line.push_str("(c)");
+        }
+        line.push_str(w);
+    }
+    match pick(60) {
+        0..=11 if !d.lex.paren_comments => line.push_str(";note"),
+        0..=5 => line.push_str(" (end)"),
+        6..=11 => line.push_str("(end)"),
+        12..=17 => line.push_str(" ; note"),
+        18..=23 => line.push(' '),
+        24 => line.push_str("(open"),
+        _ => {}
+    }
+    line
+}
+
+/// The rewriter reads the usual block (lexed without its tokens for an observer that
+/// reads none) from its words and bytes: the same insertion point, spacing, letter case,
+/// block end and line end as from its tokens. On random programs in every word-address
+/// dialect (spaces, tabs, packed words, comments, lowercase, block numbers, block
+/// delete, LF, CR-LF and CR, with and without a final line end), the rewrite lexed
+/// both ways makes the same patches, diagnostics and counts.
+#[test]
+fn the_rewriter_reads_blocks_without_tokens_as_it_reads_them_with() {
+    let dialects: Vec<Dialect> = ["fanuc", "linuxcnc", "haas", "sinumerik"]
+        .iter()
+        .map(|n| dialect(n))
+        .collect();
+    let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15);
+    let (mut tokenless_blocks, mut patched) = (0, 0);
+    for case in 0..3000 {
+        let d = &dialects[case % dialects.len()];
+        let nl = ["\n", "\r\n", "\r"][(next() % 3) as usize];
+        let units = if d.repeat_word.is_none() {
+            "G71"
+        } else {
+            "G21"
+        };
+        let mut src = format!("{units} G17 G90 G0 X0. Y0. Z50.{nl}");
+        for _ in 0..(1 + next() % 14) {
+            src.push_str(&random_block(&mut next, d));
+            src.push_str(nl);
+        }
+        if next().is_multiple_of(4) {
+            src.truncate(src.len() - nl.len());
+        }
+        let bytes = src.as_bytes();
+        let target = |h: &DrillPoint| Target::moved(h, shift(h));
+        let (mut without, mut with) = (Vec::<Patch>::new(), Vec::<Patch>::new());
+        let a = rewrite_lexed::<false>(bytes, d, target, &mut without);
+        let b = rewrite_lexed::<true>(bytes, d, target, &mut with);
+        assert_eq!(without, with, "{} {src:?}", d.name);
+        assert_eq!(
+            format!("{:?}", (&a.diagnostics, a.holes, a.milling, a.units_source)),
+            format!("{:?}", (&b.diagnostics, b.holes, b.milling, b.units_source)),
+            "{} {src:?}",
+            d.name
+        );
+        let mut count = Tokenless::default();
+        crate::interp::run(bytes, d, &mut count);
+        tokenless_blocks += count.0;
+        patched += usize::from(!with.is_empty());
+    }
+    // The comparison is worth something only if many blocks were read without tokens
+    // and many rewrites patched.
+    assert!(tokenless_blocks > 5000, "{tokenless_blocks}");
+    assert!(patched > 1000, "{patched}");
+}
