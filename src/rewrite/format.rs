@@ -269,9 +269,11 @@ pub(crate) fn put_digits(dst: &mut [u8], mut x: u64) -> u64 {
 
 /// Appends ASCII `bytes` to `out`.
 pub(crate) fn push_ascii(out: &mut String, bytes: &[u8]) {
-    out.reserve(bytes.len());
-    for &b in bytes {
-        out.push(char::from(b));
+    // ASCII is UTF-8 as it stands: one check of the few bytes and one copy, not a push
+    // (and its encoding) per byte.
+    match std::str::from_utf8(bytes) {
+        Ok(text) => out.push_str(text),
+        Err(_) => out.extend(bytes.iter().map(|&b| char::from(b))),
     }
 }
 

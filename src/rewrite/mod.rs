@@ -232,7 +232,9 @@ fn block_end(v: &BlockView<'_>) -> usize {
 /// end of a token-less block from its last word ([`tokenless`]): nothing after it holds
 /// a line end but the line end (a `( )` comment with one inside is not such a block).
 fn line_end_after(src: &[u8], at: usize) -> (usize, Option<Range<usize>>) {
-    match memchr::memchr2(b'\n', b'\r', &src[at..]) {
+    // A byte loop: the line end mostly stands right after the last word, where a
+    // `memchr2` call costs more than it finds.
+    match src[at..].iter().position(|&b| b == b'\n' || b == b'\r') {
         Some(k) => {
             let at = at + k;
             let len = if src[at] == b'\r' && src.get(at + 1) == Some(&b'\n') {
@@ -266,39 +268,42 @@ struct Ctx {
 }
 
 impl Ctx {
+    /// Inlined into its one caller, so the context is built where it is used (no copy
+    /// of its slots per block).
+    #[inline(always)]
     fn new(v: &BlockView<'_>, d: &Dialect) -> Ctx {
-        let mut slots: [Option<Slot>; 4] = [None, None, None, None];
-        let mut repeat = None;
-        for w in v.words {
-            let Some(n) = &w.num else { continue };
-            let slot = || Slot {
-                range: n.range(),
-                style: Style::of(n, v.src),
-                value: n.value,
-            };
-            match w.letter {
-                b'X' => slots[0] = Some(slot()),
-                b'Y' => slots[1] = Some(slot()),
-                b'Z' => slots[2] = Some(slot()),
-                b'R' => slots[3] = Some(slot()),
-                l if Some(l) == d.repeat_word => repeat = Some(slot()),
-                _ => {}
-            }
-        }
         let (insert_at, block_end, newline, spaced, lower) = if tokenless(v) {
             Self::tokenless(v)
         } else {
             Self::from_tokens(v)
         };
-        Ctx {
-            slots,
-            repeat,
+        // Filled where it stands: a slot array built aside was copied in whole.
+        let mut ctx = Ctx {
+            slots: [None, None, None, None],
+            repeat: None,
             insert_at,
             block_end,
             newline,
             spaced,
             lower,
+        };
+        for w in v.words {
+            let Some(n) = &w.num else { continue };
+            let slot = match w.letter {
+                b'X' => &mut ctx.slots[0],
+                b'Y' => &mut ctx.slots[1],
+                b'Z' => &mut ctx.slots[2],
+                b'R' => &mut ctx.slots[3],
+                l if Some(l) == d.repeat_word => &mut ctx.repeat,
+                _ => continue,
+            };
+            *slot = Some(Slot {
+                range: n.range(),
+                style: Style::of(n, v.src),
+                value: n.value,
+            });
         }
+        ctx
     }
 
     /// Where words are inserted, the block's end and line end, its spacing and letter
