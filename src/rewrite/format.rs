@@ -45,22 +45,17 @@ pub(crate) fn push_number(out: &mut String, value: f64, style: Style, min_decima
     let decimals = style.frac_digits.max(min_decimals);
     if let Some(n) = fixed_digits(value, decimals) {
         let negative = value < 0.0 && n != 0;
-        let layout = Layout {
-            sign: if negative {
-                Some(b'-')
-            } else if style.plus {
-                Some(b'+')
-            } else {
-                None
-            },
-            pad: style.pad,
-            bare_point: style.bare_point,
-            point: true,
+        let sign = if negative {
+            Some(b'-')
+        } else if style.plus {
+            Some(b'+')
+        } else {
+            None
         };
         let mut buf = [0u8; TEXT_MAX];
-        if let Some(len) = layout.write(&mut buf, n, decimals) {
+        if let Some(from) = write_back(&mut buf, n, decimals, sign, style) {
             let at = out.len();
-            push_ascii(out, &buf[..len]);
+            push_ascii(out, &buf[from..]);
             return match exact_value(n, decimals) {
                 Some(v) if negative => -v,
                 Some(v) => v,
@@ -69,6 +64,68 @@ pub(crate) fn push_number(out: &mut String, value: f64, style: Style, min_decima
         }
     }
     push_number_slow(out, value, style, decimals)
+}
+
+/// The text [`Layout::write`] writes for `n` / 10^`decimals` with `sign` and `style`'s
+/// padding and bare point, and always a point, written from the end of `buf` back (the
+/// last decimal first, so no length is needed before writing: no digit count); returns
+/// where it starts. `None` (some bytes written) when it would not fit `buf`.
+#[inline]
+fn write_back(
+    buf: &mut [u8; TEXT_MAX],
+    n: u64,
+    decimals: usize,
+    sign: Option<u8>,
+    style: Style,
+) -> Option<usize> {
+    // At most 20 digits of `n` beyond the decimals, the point and the sign.
+    if decimals + style.pad.max(20) + 2 > TEXT_MAX {
+        return None;
+    }
+    let mut at = TEXT_MAX;
+    let mut x = n;
+    let mut left = decimals;
+    while left >= 2 {
+        let r = (x % 100) as usize * 2;
+        x /= 100;
+        at -= 2;
+        buf[at..at + 2].copy_from_slice(&PAIRS[r..r + 2]);
+        left -= 2;
+    }
+    if left == 1 {
+        at -= 1;
+        buf[at] = b'0' + (x % 10) as u8;
+        x /= 10;
+    }
+    at -= 1;
+    buf[at] = b'.';
+    let point = at;
+    // The integer part: no digit only for a bare point before decimals (`.5`).
+    if x > 0 || !(style.bare_point && decimals > 0) {
+        while x >= 100 {
+            let r = (x % 100) as usize * 2;
+            x /= 100;
+            at -= 2;
+            buf[at..at + 2].copy_from_slice(&PAIRS[r..r + 2]);
+        }
+        if x >= 10 {
+            at -= 2;
+            let r = x as usize * 2;
+            buf[at..at + 2].copy_from_slice(&PAIRS[r..r + 2]);
+        } else {
+            at -= 1;
+            buf[at] = b'0' + x as u8;
+        }
+    }
+    while point - at < style.pad {
+        at -= 1;
+        buf[at] = b'0';
+    }
+    if let Some(s) = sign {
+        at -= 1;
+        buf[at] = s;
+    }
+    Some(at)
 }
 
 /// [`push_number`] through the standard formatter's text, edited into the style: for

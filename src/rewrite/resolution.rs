@@ -93,6 +93,7 @@ impl DecimalsMemo {
     }
 
     /// `decimals_of(v, min)`.
+    #[inline]
     pub(crate) fn of(&self, v: f64, min: usize) -> Option<usize> {
         let bits = v.to_bits();
         for s in &self.slots {
@@ -125,6 +126,9 @@ pub(crate) fn same_as_written(target: f64, in_force: f64, decimals: usize) -> bo
 
 /// [`same_as_written`] with `decimals_of` computed by `digits` (the rewriter remembers
 /// it for the few values in force it asks about again and again: [`DecimalsMemo`]).
+/// Inlined: the rewriter asks it for every word of every hole, and mostly the first
+/// test decides.
+#[inline]
 pub(crate) fn same_as_written_by(
     target: f64,
     in_force: f64,
