@@ -477,7 +477,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Writes `value` into `slot`, or, when the block lacks the word, inserts it into
     /// `w` unless `implied` (what the corrected program would use without it; `None`:
     /// nothing, so the word is always written) is already right. Returns the value the
-    /// corrected program will use.
+    /// corrected program will use. Inlined: each caller passes some of its arguments as
+    /// constants (no slot, nothing implied), which leaves a few tests of the usual case.
+    #[inline(always)]
     fn put(
         &mut self,
         letter: u8,

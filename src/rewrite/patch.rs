@@ -131,8 +131,13 @@ impl Pending {
     /// Emits, in order, every patch that starts before `mark` (no later patch may touch
     /// the bytes before it), and forgets them.
     pub(crate) fn flush_below(&mut self, mark: usize, to: &mut dyn Emit) {
-        self.out
-            .extend(self.items.extract_if(.., |i| i.range.start < mark));
+        if self.items.iter().all(|i| i.range.start < mark) {
+            // The usual case (nothing waits for a later block): the list as it is.
+            std::mem::swap(&mut self.out, &mut self.items);
+        } else {
+            self.out
+                .extend(self.items.extract_if(.., |i| i.range.start < mark));
+        }
         self.emit_out(to);
     }
 

@@ -73,22 +73,23 @@ fn round(x: f64) -> f64 {
     }
 }
 
-/// [`decimals_of`] remembered for the last few values asked (the modal R and Z and the
-/// inherited X/Y of a cycle series are asked about at every hole): the same function of
-/// the same bits, so the same answer.
+/// [`decimals_of`] remembered for the values asked (the modal R and Z and the inherited
+/// X/Y of a cycle series are asked about at every hole, and a new Y now and then): the
+/// same function of the same bits, so the same answer. Direct-mapped by a hash of the
+/// bits, so a lookup is one comparison and the few values in use rarely evict each
+/// other (four slots in turn lost the modal R and Z at every other hole of the grid).
 pub(crate) struct DecimalsMemo {
     /// (value's bits, min, answer); `min` is `usize::MAX` in an empty slot.
-    slots: [std::cell::Cell<(u64, usize, Option<usize>)>; 4],
-    next: std::cell::Cell<usize>,
+    slots: [std::cell::Cell<(u64, usize, Option<usize>)>; DecimalsMemo::SLOTS],
 }
 
 impl DecimalsMemo {
+    const SLOTS: usize = 16;
+
     /// An empty memo.
     pub(crate) fn new() -> DecimalsMemo {
-        let empty = || std::cell::Cell::new((0, usize::MAX, None));
         DecimalsMemo {
-            slots: [empty(), empty(), empty(), empty()],
-            next: std::cell::Cell::new(0),
+            slots: std::array::from_fn(|_| std::cell::Cell::new((0, usize::MAX, None))),
         }
     }
 
@@ -96,16 +97,15 @@ impl DecimalsMemo {
     #[inline]
     pub(crate) fn of(&self, v: f64, min: usize) -> Option<usize> {
         let bits = v.to_bits();
-        for s in &self.slots {
-            let (b, m, d) = s.get();
-            if b == bits && m == min {
-                return d;
-            }
+        // The top bits of a multiplicative hash: values a unit apart land apart.
+        let key = (bits ^ min as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let slot = &self.slots[(key >> 60) as usize % Self::SLOTS];
+        let (b, m, d) = slot.get();
+        if b == bits && m == min {
+            return d;
         }
         let d = decimals_of(v, min);
-        let k = self.next.get();
-        self.slots[k].set((bits, min, d));
-        self.next.set((k + 1) % self.slots.len());
+        slot.set((bits, min, d));
         d
     }
 }
@@ -126,9 +126,8 @@ pub(crate) fn same_as_written(target: f64, in_force: f64, decimals: usize) -> bo
 
 /// [`same_as_written`] with `decimals_of` computed by `digits` (the rewriter remembers
 /// it for the few values in force it asks about again and again: [`DecimalsMemo`]).
-/// Inlined: the rewriter asks it for every word of every hole, and mostly the first
-/// test decides.
-#[inline]
+/// Inlined: the rewriter asks it for every word of every hole.
+#[inline(always)]
 pub(crate) fn same_as_written_by(
     target: f64,
     in_force: f64,
@@ -292,6 +291,19 @@ mod tests {
             for (i, &v) in values.iter().enumerate() {
                 for min in [3, 4, 0] {
                     let v = if round == 2 { v + i as f64 } else { v };
+                    assert_eq!(memo.of(v, min), decimals_of(v, min), "{v} {min}");
+                }
+            }
+        }
+        // Many values, so slots are shared and evicted: asked again, each still gets
+        // its own answer.
+        let mut next = crate::testing::xorshift(0x2545_f491_4f6c_dd1d);
+        let many: Vec<f64> = (0..500)
+            .map(|_| (next() % 2_000_000) as f64 / [1e3, 1e4, 3e3][(next() % 3) as usize])
+            .collect();
+        for _ in 0..3 {
+            for &v in &many {
+                for min in [3, 4] {
                     assert_eq!(memo.of(v, min), decimals_of(v, min), "{v} {min}");
                 }
             }
