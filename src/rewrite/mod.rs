@@ -268,33 +268,32 @@ struct Ctx {
 }
 
 impl Ctx {
-    /// Inlined into its one caller, so the context is built where it is used (no copy
-    /// of its slots per block).
+    /// Fills the context of block `v` in place: inlined into its one caller, which
+    /// keeps one context for the walk (a context returned by value, 288 bytes, was
+    /// copied at every block).
     #[inline(always)]
-    fn new(v: &BlockView<'_>, d: &Dialect) -> Ctx {
-        let (insert_at, block_end, newline, spaced, lower) = if tokenless(v) {
+    fn fill(&mut self, v: &BlockView<'_>, d: &Dialect) {
+        (
+            self.insert_at,
+            self.block_end,
+            self.newline,
+            self.spaced,
+            self.lower,
+        ) = if tokenless(v) {
             Self::tokenless(v)
         } else {
             Self::from_tokens(v)
         };
-        // Filled where it stands: a slot array built aside was copied in whole.
-        let mut ctx = Ctx {
-            slots: [None, None, None, None],
-            repeat: None,
-            insert_at,
-            block_end,
-            newline,
-            spaced,
-            lower,
-        };
+        self.slots = [None, None, None, None];
+        self.repeat = None;
         for w in v.words {
             let Some(n) = &w.num else { continue };
             let slot = match w.letter {
-                b'X' => &mut ctx.slots[0],
-                b'Y' => &mut ctx.slots[1],
-                b'Z' => &mut ctx.slots[2],
-                b'R' => &mut ctx.slots[3],
-                l if Some(l) == d.repeat_word => &mut ctx.repeat,
+                b'X' => &mut self.slots[0],
+                b'Y' => &mut self.slots[1],
+                b'Z' => &mut self.slots[2],
+                b'R' => &mut self.slots[3],
+                l if Some(l) == d.repeat_word => &mut self.repeat,
                 _ => continue,
             };
             *slot = Some(Slot {
@@ -303,7 +302,6 @@ impl Ctx {
                 value: n.value,
             });
         }
-        ctx
     }
 
     /// Where words are inserted, the block's end and line end, its spacing and letter
@@ -703,7 +701,16 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
             }
             self.units = v.units;
         }
-        let ctx = Ctx::new(v, self.d);
+        let mut ctx = Ctx {
+            slots: [None, None, None, None],
+            repeat: None,
+            insert_at: 0,
+            block_end: 0,
+            newline: None,
+            spaced: false,
+            lower: false,
+        };
+        ctx.fill(v, self.d);
         if v.in_hole {
             self.hole_move(v, &ctx);
             return;
