@@ -43,27 +43,66 @@ pub fn format_number(value: f64, style: Style, min_decimals: usize) -> String {
 /// ([`value_of`] of it), computed without parsing the text again.
 pub(crate) fn push_number(out: &mut String, value: f64, style: Style, min_decimals: usize) -> f64 {
     let decimals = style.frac_digits.max(min_decimals);
-    if let Some(n) = fixed_digits(value, decimals) {
-        let negative = value < 0.0 && n != 0;
-        let sign = if negative {
-            Some(b'-')
-        } else if style.plus {
-            Some(b'+')
-        } else {
-            None
-        };
-        let mut buf = [0u8; TEXT_MAX];
-        if let Some(from) = write_back(&mut buf, n, decimals, sign, style) {
-            let at = out.len();
+    let mut buf = [0u8; TEXT_MAX];
+    match number_text(&mut buf, value, style, decimals) {
+        Some((from, v)) => {
             push_ascii(out, &buf[from..]);
-            return match exact_value(n, decimals) {
-                Some(v) if negative => -v,
-                Some(v) => v,
-                None => value_of(&out[at..]),
-            };
+            v
+        }
+        None => push_number_slow(out, value, style, decimals),
+    }
+}
+
+/// [`push_number`] appended to bytes: the rewriter's patch arena, whose text is checked
+/// as UTF-8 once for a batch of patches instead of once a number.
+pub(crate) fn push_number_bytes(
+    out: &mut Vec<u8>,
+    value: f64,
+    style: Style,
+    min_decimals: usize,
+) -> f64 {
+    let decimals = style.frac_digits.max(min_decimals);
+    let mut buf = [0u8; TEXT_MAX];
+    match number_text(&mut buf, value, style, decimals) {
+        Some((from, v)) => {
+            out.extend_from_slice(&buf[from..]);
+            v
+        }
+        None => {
+            let mut text = String::new();
+            let v = push_number_slow(&mut text, value, style, decimals);
+            out.extend_from_slice(text.as_bytes());
+            v
         }
     }
-    push_number_slow(out, value, style, decimals)
+}
+
+/// The integer path of [`push_number`]: the text of `value` in `style` with `decimals`
+/// digits at the end of `buf` (from the returned offset) and the value it reads back as.
+/// `None` where the standard formatter's path is taken ([`push_number_slow`]).
+#[inline]
+fn number_text(
+    buf: &mut [u8; TEXT_MAX],
+    value: f64,
+    style: Style,
+    decimals: usize,
+) -> Option<(usize, f64)> {
+    let n = fixed_digits(value, decimals)?;
+    let negative = value < 0.0 && n != 0;
+    let sign = if negative {
+        Some(b'-')
+    } else if style.plus {
+        Some(b'+')
+    } else {
+        None
+    };
+    let from = write_back(buf, n, decimals, sign, style)?;
+    let v = match exact_value(n, decimals) {
+        Some(v) if negative => -v,
+        Some(v) => v,
+        None => std::str::from_utf8(&buf[from..]).map_or(f64::NAN, value_of),
+    };
+    Some((from, v))
 }
 
 /// The text [`Layout::write`] writes for `n` / 10^`decimals` with `sign` and `style`'s
@@ -522,6 +561,15 @@ mod tests {
                     let mut got = String::from("X");
                     let back = push_number(&mut got, v, st, min);
                     assert_eq!(&got[1..], want, "{v:e} {st:?} {min}");
+                    // The bytes the rewriter's arena takes are the same, read back the same.
+                    let mut bytes = b"X".to_vec();
+                    let back_bytes = push_number_bytes(&mut bytes, v, st, min);
+                    assert_eq!(&bytes[1..], want.as_bytes(), "{v:e} {st:?} {min}");
+                    assert!(
+                        back_bytes.to_bits() == back.to_bits()
+                            || (back.is_nan() && back_bytes.is_nan()),
+                        "{v:e} {st:?} {min}"
+                    );
                     let parsed = value_of(&want);
                     assert!(
                         back.to_bits() == parsed.to_bits() || (back.is_nan() && parsed.is_nan()),

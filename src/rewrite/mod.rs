@@ -493,7 +493,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                     return s.value;
                 }
                 self.patches.push_with(s.range.clone(), |text| {
-                    format::push_number(text, value, s.style, dec)
+                    format::push_number_bytes(text, value, s.style, dec)
                 })
             }
             None => {

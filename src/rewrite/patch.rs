@@ -83,11 +83,13 @@ struct Item {
 #[derive(Default)]
 pub(crate) struct Pending {
     items: Vec<Item>,
-    arena: String,
+    /// The texts, bytes of UTF-8 (numbers are written into it as bytes and the whole is
+    /// checked once when patches are emitted).
+    arena: Vec<u8>,
     next: usize,
     /// Reused for the patches being emitted, and for the arena.
     out: Vec<Item>,
-    spare: String,
+    spare: Vec<u8>,
 }
 
 impl Pending {
@@ -103,14 +105,14 @@ impl Pending {
 
     /// Adds a patch.
     pub(crate) fn push(&mut self, range: Range<usize>, text: &str) {
-        self.push_with(range, |t| t.push_str(text));
+        self.push_with(range, |t| t.extend_from_slice(text.as_bytes()));
     }
 
     /// Adds a patch whose text `write` appends to the arena; returns what `write` does.
     pub(crate) fn push_with<R>(
         &mut self,
         range: Range<usize>,
-        write: impl FnOnce(&mut String) -> R,
+        write: impl FnOnce(&mut Vec<u8>) -> R,
     ) -> R {
         let at = self.arena.len();
         let r = write(&mut self.arena);
@@ -156,8 +158,17 @@ impl Pending {
             self.out
                 .sort_unstable_by_key(|i| order_key(&i.range, i.seq));
         }
+        // One check of the whole arena: every text in it is UTF-8 (strs and the ASCII
+        // of numbers), so each patch's text is a slice of it.
+        let texts = std::str::from_utf8(&self.arena).ok();
         for i in &self.out {
-            to.patch(i.range.clone(), &self.arena[i.text.clone()]);
+            match texts.and_then(|t| t.get(i.text.clone())) {
+                Some(text) => to.patch(i.range.clone(), text),
+                None => to.patch(
+                    i.range.clone(),
+                    &String::from_utf8_lossy(&self.arena[i.text.clone()]),
+                ),
+            }
         }
         self.out.clear();
         // The arena keeps only the texts still waiting (few: the current block's and
@@ -166,7 +177,7 @@ impl Pending {
         kept.clear();
         for i in &mut self.items {
             let at = kept.len();
-            kept.push_str(&self.arena[i.text.clone()]);
+            kept.extend_from_slice(&self.arena[i.text.clone()]);
             i.text = at..kept.len();
         }
         self.spare = std::mem::replace(&mut self.arena, kept);
