@@ -84,7 +84,7 @@ pub(crate) struct DecimalsMemo {
 }
 
 impl DecimalsMemo {
-    const SLOTS: usize = 16;
+    const SLOTS: usize = 64;
 
     /// An empty memo.
     pub(crate) fn new() -> DecimalsMemo {
@@ -99,7 +99,7 @@ impl DecimalsMemo {
         let bits = v.to_bits();
         // The top bits of a multiplicative hash: values a unit apart land apart.
         let key = (bits ^ min as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        let slot = &self.slots[(key >> 60) as usize % Self::SLOTS];
+        let slot = &self.slots[(key >> 58) as usize % Self::SLOTS];
         let (b, m, d) = slot.get();
         if b == bits && m == min {
             return d;
