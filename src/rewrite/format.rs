@@ -43,32 +43,128 @@ pub fn format_number(value: f64, style: Style, min_decimals: usize) -> String {
 /// ([`value_of`] of it), computed without parsing the text again.
 pub(crate) fn push_number(out: &mut String, value: f64, style: Style, min_decimals: usize) -> f64 {
     let decimals = style.frac_digits.max(min_decimals);
-    if let Some(n) = fixed_digits(value, decimals) {
-        let negative = value < 0.0 && n != 0;
-        let layout = Layout {
-            sign: if negative {
-                Some(b'-')
-            } else if style.plus {
-                Some(b'+')
-            } else {
-                None
-            },
-            pad: style.pad,
-            bare_point: style.bare_point,
-            point: true,
-        };
-        let mut buf = [0u8; TEXT_MAX];
-        if let Some(len) = layout.write(&mut buf, n, decimals) {
-            let at = out.len();
-            push_ascii(out, &buf[..len]);
-            return match exact_value(n, decimals) {
-                Some(v) if negative => -v,
-                Some(v) => v,
-                None => value_of(&out[at..]),
-            };
+    let mut buf = [0u8; TEXT_MAX];
+    match number_text(&mut buf, value, style, decimals) {
+        Some((from, v)) => {
+            push_ascii(out, &buf[from..]);
+            v
+        }
+        None => push_number_slow(out, value, style, decimals),
+    }
+}
+
+/// [`push_number`] appended to bytes: the rewriter's patch arena, whose text is checked
+/// as UTF-8 once for a batch of patches instead of once a number.
+pub(crate) fn push_number_bytes(
+    out: &mut Vec<u8>,
+    value: f64,
+    style: Style,
+    min_decimals: usize,
+) -> f64 {
+    let decimals = style.frac_digits.max(min_decimals);
+    let mut buf = [0u8; TEXT_MAX];
+    match number_text(&mut buf, value, style, decimals) {
+        Some((from, v)) => {
+            out.extend_from_slice(&buf[from..]);
+            v
+        }
+        None => {
+            let mut text = String::new();
+            let v = push_number_slow(&mut text, value, style, decimals);
+            out.extend_from_slice(text.as_bytes());
+            v
         }
     }
-    push_number_slow(out, value, style, decimals)
+}
+
+/// The integer path of [`push_number`]: the text of `value` in `style` with `decimals`
+/// digits at the end of `buf` (from the returned offset) and the value it reads back as.
+/// `None` where the standard formatter's path is taken ([`push_number_slow`]).
+#[inline]
+fn number_text(
+    buf: &mut [u8; TEXT_MAX],
+    value: f64,
+    style: Style,
+    decimals: usize,
+) -> Option<(usize, f64)> {
+    let n = fixed_digits(value, decimals)?;
+    let negative = value < 0.0 && n != 0;
+    let sign = if negative {
+        Some(b'-')
+    } else if style.plus {
+        Some(b'+')
+    } else {
+        None
+    };
+    let from = write_back(buf, n, decimals, sign, style)?;
+    let v = match exact_value(n, decimals) {
+        Some(v) if negative => -v,
+        Some(v) => v,
+        None => std::str::from_utf8(&buf[from..]).map_or(f64::NAN, value_of),
+    };
+    Some((from, v))
+}
+
+/// The text [`Layout::write`] writes for `n` / 10^`decimals` with `sign` and `style`'s
+/// padding and bare point, and always a point, written from the end of `buf` back (the
+/// last decimal first, so no length is needed before writing: no digit count); returns
+/// where it starts. `None` (some bytes written) when it would not fit `buf`.
+#[inline]
+fn write_back(
+    buf: &mut [u8; TEXT_MAX],
+    n: u64,
+    decimals: usize,
+    sign: Option<u8>,
+    style: Style,
+) -> Option<usize> {
+    // At most 20 digits of `n` beyond the decimals, the point and the sign.
+    if decimals + style.pad.max(20) + 2 > TEXT_MAX {
+        return None;
+    }
+    let mut at = TEXT_MAX;
+    let mut x = n;
+    let mut left = decimals;
+    while left >= 2 {
+        let r = (x % 100) as usize * 2;
+        x /= 100;
+        at -= 2;
+        buf[at..at + 2].copy_from_slice(&PAIRS[r..r + 2]);
+        left -= 2;
+    }
+    if left == 1 {
+        at -= 1;
+        buf[at] = b'0' + (x % 10) as u8;
+        x /= 10;
+    }
+    at -= 1;
+    buf[at] = b'.';
+    let point = at;
+    // The integer part: no digit only for a bare point before decimals (`.5`).
+    if x > 0 || !(style.bare_point && decimals > 0) {
+        while x >= 100 {
+            let r = (x % 100) as usize * 2;
+            x /= 100;
+            at -= 2;
+            buf[at..at + 2].copy_from_slice(&PAIRS[r..r + 2]);
+        }
+        if x >= 10 {
+            at -= 2;
+            let r = x as usize * 2;
+            buf[at..at + 2].copy_from_slice(&PAIRS[r..r + 2]);
+        } else {
+            at -= 1;
+            buf[at] = b'0' + x as u8;
+        }
+    }
+    while point - at < style.pad {
+        at -= 1;
+        buf[at] = b'0';
+    }
+    if let Some(s) = sign {
+        at -= 1;
+        buf[at] = s;
+    }
+    Some(at)
 }
 
 /// [`push_number`] through the standard formatter's text, edited into the style: for
@@ -269,9 +365,11 @@ pub(crate) fn put_digits(dst: &mut [u8], mut x: u64) -> u64 {
 
 /// Appends ASCII `bytes` to `out`.
 pub(crate) fn push_ascii(out: &mut String, bytes: &[u8]) {
-    out.reserve(bytes.len());
-    for &b in bytes {
-        out.push(char::from(b));
+    // ASCII is UTF-8 as it stands: one check of the few bytes and one copy, not a push
+    // (and its encoding) per byte.
+    match std::str::from_utf8(bytes) {
+        Ok(text) => out.push_str(text),
+        Err(_) => out.extend(bytes.iter().map(|&b| char::from(b))),
     }
 }
 
@@ -463,6 +561,15 @@ mod tests {
                     let mut got = String::from("X");
                     let back = push_number(&mut got, v, st, min);
                     assert_eq!(&got[1..], want, "{v:e} {st:?} {min}");
+                    // The bytes the rewriter's arena takes are the same, read back the same.
+                    let mut bytes = b"X".to_vec();
+                    let back_bytes = push_number_bytes(&mut bytes, v, st, min);
+                    assert_eq!(&bytes[1..], want.as_bytes(), "{v:e} {st:?} {min}");
+                    assert!(
+                        back_bytes.to_bits() == back.to_bits()
+                            || (back.is_nan() && back_bytes.is_nan()),
+                        "{v:e} {st:?} {min}"
+                    );
                     let parsed = value_of(&want);
                     assert!(
                         back.to_bits() == parsed.to_bits() || (back.is_nan() && parsed.is_nan()),

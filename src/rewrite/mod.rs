@@ -123,6 +123,30 @@ pub fn rewrite_into(
     target: impl FnMut(&DrillPoint) -> Target,
     to: &mut dyn Emit,
 ) -> Rewrite {
+    rewrite_lexed::<false>(src, dialect, target, to)
+}
+
+/// The rewriter as the interpreter sees it: with `TOKENS` false (every rewrite) the
+/// usual block comes without its tokens ([`Ctx::tokenless`]); the test that holds that
+/// reading to the tokens' runs it with them too.
+struct Lexed<'r, R, const TOKENS: bool>(&'r mut R);
+
+impl<R: Observer, const T: bool> Observer for Lexed<'_, R, T> {
+    const TOKENS: bool = T;
+
+    #[inline(always)]
+    fn block(&mut self, view: &BlockView<'_>) {
+        self.0.block(view);
+    }
+}
+
+/// [`rewrite_into`], every block lexed with its tokens when `TOKENS` is true.
+fn rewrite_lexed<const TOKENS: bool>(
+    src: &[u8],
+    dialect: &Dialect,
+    target: impl FnMut(&DrillPoint) -> Target,
+    to: &mut dyn Emit,
+) -> Rewrite {
     let mut rw = Rewriter {
         d: dialect,
         target,
@@ -148,7 +172,7 @@ pub fn rewrite_into(
         ),
         decimals: resolution::DecimalsMemo::new(),
     };
-    let out = interp::run(src, dialect, &mut rw);
+    let out = interp::run(src, dialect, &mut Lexed::<_, TOKENS>(&mut rw));
     let mut diagnostics = out.diagnostics;
     diagnostics.append(&mut rw.diags);
     diagnostics.sort_by_key(|d| d.range.start);
@@ -183,6 +207,47 @@ pub fn first_newline(src: &[u8]) -> String {
     }
 }
 
+/// Whether the interpreter showed `v` without its tokens ([`Observer::TOKENS`]): a block
+/// with words and no token (the empty view at the end of the program has neither).
+fn tokenless(v: &BlockView<'_>) -> bool {
+    v.tokens.is_empty() && !v.words.is_empty()
+}
+
+/// The end of block `v`, its line end included (where the next block starts).
+fn block_end(v: &BlockView<'_>) -> usize {
+    if tokenless(v) {
+        let last = v
+            .words
+            .last()
+            .and_then(|w| w.num)
+            .map_or(v.start, |n| n.range().end);
+        line_end_after(v.src, last).0
+    } else {
+        v.tokens.last().map_or(v.start, |t| t.end as usize)
+    }
+}
+
+/// The end of the line that `at` is in, its line end included, and the line end's
+/// range: the first `\n`, `\r\n` or `\r` from `at` (none: the end of the source). The
+/// end of a token-less block from its last word ([`tokenless`]): nothing after it holds
+/// a line end but the line end (a `( )` comment with one inside is not such a block).
+fn line_end_after(src: &[u8], at: usize) -> (usize, Option<Range<usize>>) {
+    // A byte loop: the line end mostly stands right after the last word, where a
+    // `memchr2` call costs more than it finds.
+    match src[at..].iter().position(|&b| b == b'\n' || b == b'\r') {
+        Some(k) => {
+            let at = at + k;
+            let len = if src[at] == b'\r' && src.get(at + 1) == Some(&b'\n') {
+                2
+            } else {
+                1
+            };
+            (at + len, Some(at..at + len))
+        }
+        None => (src.len(), None),
+    }
+}
+
 #[derive(Clone, Debug)]
 struct Slot {
     range: Range<usize>,
@@ -203,25 +268,45 @@ struct Ctx {
 }
 
 impl Ctx {
-    fn new(v: &BlockView<'_>, d: &Dialect) -> Ctx {
-        let mut slots: [Option<Slot>; 4] = [None, None, None, None];
-        let mut repeat = None;
+    /// Fills the context of block `v` in place: inlined into its one caller, which
+    /// keeps one context for the walk (a context returned by value, 288 bytes, was
+    /// copied at every block).
+    #[inline(always)]
+    fn fill(&mut self, v: &BlockView<'_>, d: &Dialect) {
+        (
+            self.insert_at,
+            self.block_end,
+            self.newline,
+            self.spaced,
+            self.lower,
+        ) = if tokenless(v) {
+            Self::tokenless(v)
+        } else {
+            Self::from_tokens(v)
+        };
+        self.slots = [None, None, None, None];
+        self.repeat = None;
         for w in v.words {
             let Some(n) = &w.num else { continue };
-            let slot = || Slot {
+            let slot = match w.letter {
+                b'X' => &mut self.slots[0],
+                b'Y' => &mut self.slots[1],
+                b'Z' => &mut self.slots[2],
+                b'R' => &mut self.slots[3],
+                l if Some(l) == d.repeat_word => &mut self.repeat,
+                _ => continue,
+            };
+            *slot = Some(Slot {
                 range: n.range(),
                 style: Style::of(n, v.src),
                 value: n.value,
-            };
-            match w.letter {
-                b'X' => slots[0] = Some(slot()),
-                b'Y' => slots[1] = Some(slot()),
-                b'Z' => slots[2] = Some(slot()),
-                b'R' => slots[3] = Some(slot()),
-                l if Some(l) == d.repeat_word => repeat = Some(slot()),
-                _ => {}
-            }
+            });
         }
+    }
+
+    /// Where words are inserted, the block's end and line end, its spacing and letter
+    /// case, from its tokens.
+    fn from_tokens(v: &BlockView<'_>) -> (usize, usize, Option<Range<usize>>, bool, bool) {
         let insert_at = v
             .tokens
             .iter()
@@ -239,15 +324,36 @@ impl Ctx {
             .map(|w| v.src[v.tokens[w.tok].start as usize].is_ascii_lowercase())
             .unwrap_or(false);
         let nl = v.tokens.last().filter(|t| t.kind == TokenKind::Newline);
-        Ctx {
-            slots,
-            repeat,
-            insert_at,
-            block_end: v.tokens.last().map_or(v.start, |t| t.end as usize),
-            newline: nl.map(|t| t.range()),
-            spaced,
-            lower,
-        }
+        let block_end = v.tokens.last().map_or(v.start, |t| t.end as usize);
+        (insert_at, block_end, nl.map(|t| t.range()), spaced, lower)
+    }
+
+    /// [`Ctx::from_tokens`] for a block the interpreter lexed without its tokens (an
+    /// observer that reads none, [`Observer::TOKENS`]): the usual block of address words
+    /// whose number stands right after the letter, spaces, `( )` comments without a line
+    /// end inside and a `;` comment to the line end, then the line end. Each word's
+    /// token is its letter and number, a space before a word is the end of a space
+    /// token, and the block ends at its first line end after the last word.
+    fn tokenless(v: &BlockView<'_>) -> (usize, usize, Option<Range<usize>>, bool, bool) {
+        let src = v.src;
+        // The letter stands right before its number.
+        let letter_at = |w: &crate::interp::Word| w.num.map_or(v.start, |n| n.range().start - 1);
+        let insert_at = v
+            .words
+            .last()
+            .and_then(|w| w.num)
+            .map_or(v.start, |n| n.range().end);
+        let spaced = v.words.len() < 2
+            || v.words.iter().any(|w| {
+                let at = letter_at(w);
+                at > v.start && matches!(src[at - 1], b' ' | b'\t')
+            });
+        let lower = v
+            .words
+            .first()
+            .is_some_and(|w| src[letter_at(w)].is_ascii_lowercase());
+        let (block_end, newline) = line_end_after(src, insert_at);
+        (insert_at, block_end, newline, spaced, lower)
     }
 }
 
@@ -369,7 +475,9 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     /// Writes `value` into `slot`, or, when the block lacks the word, inserts it into
     /// `w` unless `implied` (what the corrected program would use without it; `None`:
     /// nothing, so the word is always written) is already right. Returns the value the
-    /// corrected program will use.
+    /// corrected program will use. Inlined: each caller passes some of its arguments as
+    /// constants (no slot, nothing implied), which leaves a few tests of the usual case.
+    #[inline(always)]
     fn put(
         &mut self,
         letter: u8,
@@ -385,7 +493,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                     return s.value;
                 }
                 self.patches.push_with(s.range.clone(), |text| {
-                    format::push_number(text, value, s.style, dec)
+                    format::push_number_bytes(text, value, s.style, dec)
                 })
             }
             None => {
@@ -548,7 +656,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Observer for Rewriter<'_, '_, F> {
         // positioning block an explicit hole may still move and the open hole's moves.
         const BATCH: usize = 64;
         if self.seen_hole && self.patches.len() >= BATCH {
-            let mut mark = v.tokens.last().map_or(v.start, |t| t.end as usize);
+            let mut mark = block_end(v);
             if let Some(pm) = &self.plane {
                 mark = mark.min(pm.start);
             }
@@ -593,7 +701,16 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
             }
             self.units = v.units;
         }
-        let ctx = Ctx::new(v, self.d);
+        let mut ctx = Ctx {
+            slots: [None, None, None, None],
+            repeat: None,
+            insert_at: 0,
+            block_end: 0,
+            newline: None,
+            spaced: false,
+            lower: false,
+        };
+        ctx.fill(v, self.d);
         if v.in_hole {
             self.hole_move(v, &ctx);
             return;
