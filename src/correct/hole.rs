@@ -22,6 +22,9 @@ pub(super) struct Evaluator<'a> {
     models: &'a Models,
     /// The sidecar's units.
     su: Units,
+    /// From a hole's units (mm, inch) to the sidecar's and back: two divisions made once,
+    /// not per hole.
+    factors: [(f64, f64); 2],
     /// `[limits] max_correction` and `max_uncertainty`.
     max_correction: Option<f64>,
     max_uncertainty: Option<f64>,
@@ -51,6 +54,8 @@ impl<'a> Evaluator<'a> {
             d,
             models,
             su: sidecar.units,
+            factors: [Units::Mm, Units::Inch]
+                .map(|u| (u.factor_to(sidecar.units), sidecar.units.factor_to(u))),
             max_correction: sidecar.limits.max_correction,
             max_uncertainty: sidecar.limits.max_uncertainty,
             offset: sidecar
@@ -80,22 +85,27 @@ impl<'a> Evaluator<'a> {
     pub(super) fn target(&mut self, h: &DrillPoint) -> Target {
         let (models, su, offset) = (self.models, self.su, self.offset);
         let refused = &mut self.refused;
-        let to_side = h.units.factor_to(su);
-        let to_prog = su.factor_to(h.units);
-        let p = Vec3::new(h.x, h.y, h.z) * to_side;
+        // The flags as text only for the records that show them; else whether any.
+        let keep = self.holes.is_some();
         let mut flags = Vec::new();
+        let mut flagged = false;
+        let (to_side, to_prog) = self.factors[usize::from(h.units == Units::Inch)];
+        let p = Vec3::new(h.x, h.y, h.z) * to_side;
         let (mut extrapolated, mut clamped) = (false, false);
         let (mut ds, mut dg) = (Vec3::zeros(), Vec3::zeros());
         let (mut wp_field, mut sd) = (Vec3::zeros(), Vec3::zeros());
         if let Some(w) = &models.workpiece {
-            match w.correction(p) {
+            match w.parts(p) {
                 Ok(c) => {
                     ds = c.ds;
                     dg = c.dg;
                     wp_field = c.field;
                     sd = c.sd;
-                    flags.extend(c.flags.iter().map(|f| f.to_string()));
-                    for f in &c.flags {
+                    for f in c.flags.iter() {
+                        flagged = true;
+                        if keep {
+                            flags.push(f.to_string());
+                        }
                         match f {
                             PointFlag::LatticeExtrapolated { .. }
                             | PointFlag::SupportsExtrapolated { .. } => extrapolated = true,
@@ -120,18 +130,22 @@ impl<'a> Evaluator<'a> {
                     let (af, asd) = a.field_at(&c);
                     axis_field = -af;
                     sd = sd.zip_map(&asd, |a, b| a.hypot(b));
-                    match flag {
+                    let text = match flag {
                         Some(AxisFlag::Extrapolated { distance }) => {
                             extrapolated = true;
-                            flags.push(format!(
-                                "{distance:.3} outside the tracker box, extrapolated"
-                            ))
+                            Some((distance, "extrapolated"))
                         }
                         Some(AxisFlag::Clamped { distance }) => {
                             clamped = true;
-                            flags.push(format!("{distance:.3} outside the tracker box, clamped"))
+                            Some((distance, "clamped"))
                         }
-                        None => {}
+                        None => None,
+                    };
+                    if let Some((distance, how)) = text {
+                        flagged = true;
+                        if keep {
+                            flags.push(format!("{distance:.3} outside the tracker box, {how}"));
+                        }
                     }
                 }
                 Err(e) => refused.push(format!("hole {} (line {}): [axis]: {e}", h.index, h.line)),
@@ -153,18 +167,25 @@ impl<'a> Evaluator<'a> {
         let magnitude = total.norm();
         let sigma = sd.norm() * to_prog;
         if let Some(limit) = self.max_uncertainty {
-            flags.extend(uncertainty_flag(sigma * to_side, limit, su));
+            // Formatted only for a hole over the limit (a rare one).
+            if let Some(f) = uncertainty_flag(sigma * to_side, limit, su) {
+                flagged = true;
+                if keep {
+                    flags.push(f);
+                }
+            }
         }
         let corrected = [target.x, target.y, target.z, dr];
         let seen = Seen {
+            to_side,
             magnitude,
             sigma,
-            flagged: !flags.is_empty(),
+            flagged,
             extrapolated,
             clamped,
         };
-        self.tally.add(h, seen, su, self.max_correction);
-        self.expect.push(&Expect::of(h, corrected));
+        self.tally.add(h, seen, self.max_correction);
+        self.expect.push(&Expect::of(h, corrected), Some(v3(total)));
         if let Some(holes) = &mut self.holes {
             let cycle = Self::cycle_name(&mut self.names, self.d, h.cycle);
             holes.push(HoleCorrection {

@@ -306,7 +306,9 @@ impl Patch {
 
     /// Inverts `S0(u, v) = p`: the closed form of the quadratic in `v`, then Newton
     /// steps to polish (and to recover when far outside the patch the quadratic has no
-    /// real root).
+    /// real root). Inlined: the point comes in registers (through memory, its load
+    /// waited for the two stores that made it).
+    #[inline(always)]
     fn invert(&self, p: [f64; 2]) -> [f64; 2] {
         let Inverse {
             e,
@@ -547,7 +549,9 @@ impl BilinearSurface {
     }
 
     /// Evaluates the error surface at `p`, following `outside` for points beyond the
-    /// lattice. Every such point is flagged; `Refuse` returns an error.
+    /// lattice. Every such point is flagged; `Refuse` returns an error. Inlined, so the
+    /// job's per-hole evaluation gets the point in registers, not through memory.
+    #[inline(always)]
     pub fn eval(&self, p: Vec3, outside: Outside) -> Result<SurfacePoint, OutsideLattice> {
         let p2 = [p[self.axes[0]], p[self.axes[1]]];
         const EPS: f64 = 1e-9;
@@ -578,6 +582,7 @@ impl BilinearSurface {
         }
     }
 
+    #[inline(always)]
     fn blend(&self, patch: &Patch, uv: [f64; 2], outside: Option<OutsideFlag>) -> SurfacePoint {
         let w = weights(uv[0], uv[1]);
         let mut ds = Vec3::zeros();

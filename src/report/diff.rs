@@ -96,6 +96,16 @@ fn count_lines(text: &[u8]) -> usize {
         + usize::from(!text.is_empty() && !text.ends_with(b"\n"))
 }
 
+/// Whether `text` holds a `\n` or `\r`: byte by byte for a short one (a patch's number
+/// or words: `memchr2`'s set-up costs more there than the bytes), else `memchr2`.
+fn has_line_end(text: &[u8]) -> bool {
+    if text.len() <= 64 {
+        text.iter().any(|&b| b == b'\n' || b == b'\r')
+    } else {
+        memchr::memchr2(b'\n', b'\r', text).is_some()
+    }
+}
+
 /// Whether `text` is one line with its line end (the usual changed run): its first `\n`
 /// is its last byte.
 fn one_line(text: &[u8]) -> bool {
@@ -128,14 +138,14 @@ pub fn unified(
     out
 }
 
-/// The patches of one changed run of old lines, gathered until no later patch joins it.
+/// One changed run of old lines, gathered until no later patch joins it (its patches
+/// are [`Stream::patches`]).
+#[derive(Clone)]
 struct Group {
     /// First and last old line (0-based, inclusive) and their bytes.
     lo: usize,
     hi: usize,
     bytes: Range<usize>,
-    /// (range on the old bytes, text in [`Stream::texts`]), in order.
-    patches: Vec<(Range<usize>, Range<usize>)>,
 }
 
 /// The hunk being written: its body waits (in a [`Spill`]) for the header's counts.
@@ -167,8 +177,10 @@ pub(crate) struct Stream<'s, 'w> {
     /// The line the cursor is on: its number and bytes.
     cur: (usize, Range<usize>),
     group: Option<Group>,
-    /// A closed group's list, kept for the next (no allocation per changed line).
-    spare: Vec<(Range<usize>, Range<usize>)>,
+    /// The open group's patches: (range on the old bytes, text in [`Stream::texts`]), in
+    /// order; one list for every group (no allocation, nor a move of the list, per
+    /// changed line).
+    patches: Vec<(Range<usize>, Range<usize>)>,
     texts: String,
     /// The open group's new text (rebuilt when it closes; for an empty program, all of it).
     new: Vec<u8>,
@@ -203,7 +215,7 @@ impl<'s, 'w> Stream<'s, 'w> {
             color,
             cur: (0, 0..first_end),
             group: None,
-            spare: Vec::new(),
+            patches: Vec::new(),
             texts: String::new(),
             new: Vec::new(),
             hunk: None,
@@ -253,21 +265,19 @@ impl<'s, 'w> Stream<'s, 'w> {
                     }
                     let t = self.texts.len();
                     self.texts.push_str(text);
-                    g.patches.push((range, t..self.texts.len()));
+                    self.patches.push((range, t..self.texts.len()));
                     return Ok(());
                 }
                 Some(_) => self.close_group()?,
                 None => {
                     self.texts.clear();
                     self.texts.push_str(text);
-                    let mut patches = std::mem::take(&mut self.spare);
-                    patches.clear();
-                    patches.push((range, 0..self.texts.len()));
+                    self.patches.clear();
+                    self.patches.push((range, 0..self.texts.len()));
                     self.group = Some(Group {
                         lo,
                         hi,
                         bytes: a.start..b.end,
-                        patches,
                     });
                     return Ok(());
                 }
@@ -279,17 +289,24 @@ impl<'s, 'w> Stream<'s, 'w> {
     /// ends its last line: an insert whose line end is a lone CR, at the start of the
     /// next line) takes the next old line into it and leaves it open.
     fn close_group(&mut self) -> std::io::Result<()> {
-        let Some(mut g) = self.group.take() else {
-            return Ok(());
+        // Field by field (a copy of the whole would wait for the stores of the last
+        // patch that widened it).
+        let mut g = match &self.group {
+            Some(g) => Group {
+                lo: g.lo,
+                hi: g.hi,
+                bytes: g.bytes.start..g.bytes.end,
+            },
+            None => return Ok(()),
         };
+        self.group = None;
         if self.one_line_change(&g)? {
-            self.spare = g.patches;
             return Ok(());
         }
         let old = self.old;
         self.new.clear();
         let mut at = g.bytes.start;
-        for (r, t) in &g.patches {
+        for (r, t) in &self.patches {
             let s = r.start.clamp(at, old.len());
             self.new.extend_from_slice(&old[at..s]);
             self.new.extend_from_slice(self.texts[t.clone()].as_bytes());
@@ -305,57 +322,97 @@ impl<'s, 'w> Stream<'s, 'w> {
             return Ok(());
         }
         let changed = self.new[..] != old[g.bytes.clone()];
-        self.spare = g.patches;
         if changed {
             self.change(g.lo, g.hi, g.bytes)?;
         }
         Ok(())
     }
 
-    /// The usual group (a number replaced inside one line, in the hunk being gathered,
-    /// uncoloured): written straight into the hunk, as [`Stream::close_group`] and
-    /// [`Stream::change`] write it (`-` the old line, `+` the new one), without building
-    /// the new line apart, comparing it whole or counting its lines. Returns whether it
-    /// was that group.
+    /// The usual group (numbers replaced and words inserted inside one line, in the hunk
+    /// being gathered, uncoloured): written straight into the hunk, as
+    /// [`Stream::close_group`] and [`Stream::change`] write it (`-` the old line, `+` the
+    /// new one), without counting its lines or going through the general writer; one
+    /// patch without even building the new line apart. Returns whether it was that
+    /// group.
     fn one_line_change(&mut self, g: &Group) -> std::io::Result<bool> {
-        let [(r, t)] = &g.patches[..] else {
-            return Ok(false);
-        };
         let (old, b) = (self.old, g.bytes.clone());
-        let text = &self.texts.as_bytes()[t.clone()];
+        let texts = self.texts.as_bytes();
         let reach = 2 * self.context + 1;
         let joins = self
             .hunk
             .as_ref()
             .is_some_and(|h| g.lo <= h.last_hi + reach);
-        // One line whose line end the patch leaves alone and whose text adds none: the
-        // new text is one line too, and it differs exactly when the patch's text does.
+        // One line whose line end the patches leave alone and whose texts add none: the
+        // new text is one line too.
         if !self.fast
             || g.lo != g.hi
             || self.color != Color::Never
             || !joins
-            || r.start < b.start
-            || r.end >= b.end
             || old[b.end - 1] != b'\n'
-            || memchr::memchr2(b'\n', b'\r', text).is_some()
+            || self.patches.iter().any(|(r, t)| {
+                r.start < b.start || r.end >= b.end || has_line_end(&texts[t.clone()])
+            })
         {
             return Ok(false);
         }
-        if *text == old[r.clone()] {
-            return Ok(true);
-        }
+        // Whether the new line was built apart (in `new`).
+        let built = match &self.patches[..] {
+            // One patch: the line differs exactly when the patch's text does.
+            [(r, t)] => {
+                if texts[t.clone()] == old[r.clone()] {
+                    return Ok(true);
+                }
+                false
+            }
+            // Several patches that change the line's length: it differs (the usual
+            // number replaced and words inserted), no comparison needed.
+            patches
+                if patches
+                    .iter()
+                    .map(|(r, t)| t.len() as isize - r.len() as isize)
+                    .sum::<isize>()
+                    != 0 =>
+            {
+                false
+            }
+            patches => {
+                // Of the same length: the new line, built apart to be compared whole
+                // (patches may give the old line back).
+                self.new.clear();
+                let mut at = b.start;
+                for (r, t) in patches {
+                    self.new.extend_from_slice(&old[at..r.start]);
+                    self.new.extend_from_slice(&texts[t.clone()]);
+                    at = r.end;
+                }
+                self.new.extend_from_slice(&old[at..b.end]);
+                if self.new[..] == old[b.clone()] {
+                    return Ok(true);
+                }
+                true
+            }
+        };
         if let Some(h) = &self.hunk {
             let (from, gap) = (h.last_end, g.lo - h.last_hi - 1);
             self.context_lines(from, gap, b.start);
         }
-        let text = &self.texts.as_bytes()[t.clone()];
+        let texts = self.texts.as_bytes();
         let buf = self.body.buf();
         buf.push(b'-');
         buf.extend_from_slice(&old[b.clone()]);
         buf.push(b'+');
-        buf.extend_from_slice(&old[b.start..r.start]);
-        buf.extend_from_slice(text);
-        buf.extend_from_slice(&old[r.end..b.end]);
+        if built {
+            buf.extend_from_slice(&self.new);
+        } else {
+            // The new line's pieces straight into the hunk.
+            let mut at = b.start;
+            for (r, t) in &self.patches {
+                buf.extend_from_slice(&old[at..r.start]);
+                buf.extend_from_slice(&texts[t.clone()]);
+                at = r.end;
+            }
+            buf.extend_from_slice(&old[at..b.end]);
+        }
         if let Some(h) = &mut self.hunk {
             h.old_count += 1;
             h.new_count += 1;
@@ -743,6 +800,40 @@ mod tests {
         out
     }
 
+    /// Patches inside one line that give it back (a digit removed and put back after
+    /// it) make no change, however the line is written.
+    #[test]
+    fn patches_that_give_a_line_back_change_nothing() {
+        let old = b"G0 X0.\nX12 Y3\nX4\n";
+        let patches = vec![
+            Patch {
+                range: 10..10,
+                text: "2".into(),
+            },
+            Patch {
+                range: 8..10,
+                text: "1".into(),
+            },
+            Patch {
+                range: 15..16,
+                text: "5".into(),
+            },
+        ];
+        let mut sorted = patches.clone();
+        sorted.sort_by_key(|p| crate::rewrite::order_key(&p.range, 0));
+        assert_eq!(
+            crate::rewrite::apply(old, &sorted).unwrap(),
+            b"G0 X0.\nX12 Y3\nX5\n"
+        );
+        for context in [0, 1, 3] {
+            let d = unified(old, &patches, "a", "b", context, Color::Never);
+            assert_eq!(d, unified_general(old, &patches, context));
+            let text = String::from_utf8(d).unwrap();
+            assert!(!text.contains("-X12"), "{text}");
+            assert!(text.contains("-X4\n+X5\n"), "{text}");
+        }
+    }
+
     /// Random programs (every kind of line end, with or without a last one) and random
     /// patch lists (numbers replaced, lines inserted at line starts and at the end): the
     /// diff, applied, gives exactly what the patches give, with every context.
@@ -760,6 +851,11 @@ mod tests {
             let mut old = Vec::new();
             for li in 0..n_lines {
                 old.extend_from_slice(format!("X{}.5 Y{}", li, next(100)).as_bytes());
+                if next(5) == 0 {
+                    // A long line (a comment), and patch texts past 64 bytes below.
+                    let n = 40 + next(80) as usize;
+                    old.extend_from_slice(format!(" ({})", "c".repeat(n)).as_bytes());
+                }
                 let last = li + 1 == n_lines;
                 match next(if last { 4 } else { 3 }) {
                     0 => old.push(b'\n'),
@@ -776,7 +872,20 @@ mod tests {
                     break;
                 }
                 let is_line_start = pos == 0 || old[pos - 1] == b'\n';
-                if is_line_start && next(3) == 0 {
+                if !is_line_start && next(5) == 0 {
+                    // Words inserted inside a line (an empty one gives the line back).
+                    let text = match next(5) {
+                        0 => String::new(),
+                        // Long words, with a line end in them or not.
+                        1 => format!(" ({})", "w".repeat(70)),
+                        2 => format!(" ({})\n(", "w".repeat(70)),
+                        _ => format!(" Z{}", next(100)),
+                    };
+                    patches.push(Patch {
+                        range: pos..pos,
+                        text,
+                    });
+                } else if is_line_start && next(3) == 0 {
                     let nl = ["\n", "\r\n", "\r"][next(3) as usize];
                     patches.push(Patch {
                         range: pos..pos,
