@@ -518,7 +518,7 @@ fn describe_byte(b: u8) -> String {
 /// writes, stalled the word-wide load after them).
 /// With `TOKENS` false no token is stored (the kinds are still gathered), and each word
 /// goes to the sink with the token index `usize::MAX` ([`lex_plain_words`]).
-#[inline]
+#[inline(always)]
 fn fast<W: WordSink, const TOKENS: bool>(
     src: &[u8],
     pos: usize,
@@ -648,7 +648,7 @@ pub(crate) fn lex_line_words<W: WordSink>(
 /// index `usize::MAX`. `Some` (the next block's offset and the block's kinds) when the
 /// block was read whole; `None` when it is anything else, for the caller to lex again
 /// with [`lex_line_words`] (after clearing `words`).
-#[inline]
+#[inline(always)]
 pub(crate) fn lex_plain_words<W: WordSink>(
     src: &[u8],
     pos: usize,
