@@ -5,9 +5,12 @@
 //! Phases: `peer` (`gcode::parse`, summing every literal X so nothing is optimised away),
 //! `parse` (the lossless token tree), `check` (what `holecomp check` does after reading
 //! the file: interpret with an observer that keeps nothing, render the diagnostics),
-//! `holes` (interpret and keep the drill points), `holes-csv` (`holes --format csv`: the
-//! CSV listing written as the holes are found, as the command does; the 1M listing's
-//! sha256 is checked once per child, outside the timed runs), `rewrite` (the identity rewrite: no patch, so
+//! `holes` (interpret and keep the drill points), `holes-csv` (`holes --format csv >
+//! /dev/null`, as the issue measures it: the CSV listing made as the holes are found and
+//! written in pieces through one reused buffer, as the command does), `holes-csv-file`
+//! (the same into a file: `> listing.csv`), `holes-csv-mem` (held whole in memory, as the
+//! command does for a pipe or a terminal; the 1M listing's sha256 is checked once per
+//! child, outside the timed runs), `rewrite` (the identity rewrite: no patch, so
 //! number formatting is not measured) and `correct` (the 1000 x 1000 grid of
 //! `benches/support/grid.rs`, 5 mm pitch, four-corner bilinear sidecar, every hole moved:
 //! fit, rewrite, read-back and the `.diff` report; its input is the grid program, about
@@ -42,12 +45,14 @@ use std::time::Instant;
 
 const HOLES: usize = 1_000_000;
 const RUNS: usize = 3;
-const PHASES: [&str; 8] = [
+const PHASES: [&str; 10] = [
     "peer",
     "parse",
     "check",
     "holes",
     "holes-csv",
+    "holes-csv-file",
+    "holes-csv-mem",
     "run",
     "rewrite",
     "correct",
@@ -162,7 +167,26 @@ fn phase(name: &str, src: &[u8], d: &Dialect) -> usize {
             holes.len()
         }
         "holes-csv" => {
-            // As `holes --format csv` does: the rows written as the holes are found.
+            // As `holes --format csv > /dev/null` does (the issue's measure): the rows
+            // written in pieces as the holes are found, through one reused buffer.
+            let null = std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/null")
+                .expect("/dev/null");
+            let (out, written) = holecomp::report::listing::csv_to(src, d, null);
+            assert!(!out.has_errors());
+            written.expect("listing written") as usize
+        }
+        "holes-csv-file" => {
+            // As `holes --format csv > listing.csv` does: the same pieces, into a file.
+            let file = std::fs::File::create(listing_path()).expect("listing file");
+            let (out, written) = holecomp::report::listing::csv_to(src, d, file);
+            assert!(!out.has_errors());
+            written.expect("listing written") as usize
+        }
+        "holes-csv-mem" => {
+            // As `holes --format csv | …` does: the listing held whole (nothing may reach
+            // a pipe before the program is known to have no error).
             let (text, out) = holecomp::report::listing::csv(src, d);
             assert!(!out.has_errors());
             text.len()
@@ -245,6 +269,11 @@ fn check_grid(src: &[u8], d: &Dialect) {
     );
 }
 
+/// The file the `holes-csv` phase writes its listing to (one per child).
+fn listing_path() -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("holecomp-bench-{}.csv", std::process::id()))
+}
+
 /// CPU time of this process so far (user and system, all threads), in seconds: less
 /// disturbed by other work on a shared machine than the wall clock.
 #[cfg(target_os = "linux")]
@@ -285,14 +314,28 @@ fn child(name: &str, holes: usize) {
     if name == "correct" {
         check_grid(&src, &d);
     }
-    if name == "holes-csv" && holes == HOLES {
+    if name.starts_with("holes-csv") && holes == HOLES {
         // Outside the timed runs: the listing is byte for byte what it was.
-        let (text, _) = holecomp::report::listing::csv(&src, &d);
+        let text = if name == "holes-csv-file" {
+            std::fs::read(listing_path()).expect("the listing written")
+        } else {
+            // What the pieces of `holes-csv` are, written one after the other.
+            let mut whole = Vec::new();
+            let (_, written) = holecomp::report::listing::csv_to(&src, &d, &mut whole);
+            written.expect("listing written");
+            if name == "holes-csv-mem" {
+                assert_eq!(holecomp::report::listing::csv(&src, &d).0, whole);
+            }
+            whole
+        };
         assert_eq!(
             holecomp::correct::sha256(&text),
             HOLES_CSV_SHA256,
             "the 1M program's CSV listing changed"
         );
+    }
+    if name == "holes-csv-file" {
+        let _ = std::fs::remove_file(listing_path());
     }
     println!(
         "RESULT {name} {} {best} {base} {peak} {check} {} {best_cpu}",
@@ -479,8 +522,10 @@ fn main() {
         }
     }
     if let Some(ch) = secs.iter().find(|s| s.0 == "check").map(|s| s.1) {
-        if let Some(csv) = secs.iter().find(|s| s.0 == "holes-csv").map(|s| s.1) {
-            println!("holes-csv  {:>6.2}x the time of check", csv / ch);
+        for name in ["holes-csv", "holes-csv-file", "holes-csv-mem"] {
+            if let Some(csv) = secs.iter().find(|s| s.0 == name).map(|s| s.1) {
+                println!("{name:<13} {:>6.2}x the time of check", csv / ch);
+            }
         }
     }
     // Scaling: per-hole cost of check and holes-csv from 10k to 1M holes.

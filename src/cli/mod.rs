@@ -2,6 +2,7 @@
 
 mod batch;
 mod correct;
+mod stdout;
 mod verify;
 
 use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
@@ -462,8 +463,18 @@ fn holes(
     let src = read_program(path)?;
     let mut d = dialect_for(path, dialect)?;
     read.apply(&mut d);
-    // A word-address program's CSV is written as its holes are found (no list kept).
+    // A word-address program's CSV is made as its holes are found (no list kept), and
+    // written as it is made where standard output can take it back or keeps nothing.
     let streamed = matches!(format, HolesFormat::Csv) && !holecomp::heidenhain::is_klartext(&d);
+    if streamed {
+        match stdout::Stdout::now() {
+            stdout::Stdout::File { file, start } => {
+                return holes_csv_written(path, &src, &d, file, Some(start))
+            }
+            stdout::Stdout::Null(file) => return holes_csv_written(path, &src, &d, file, None),
+            stdout::Stdout::Held => {}
+        }
+    }
     let (holes, listed, diagnostics) = if streamed {
         let (text, out) = holecomp::report::listing::csv(&src, &d);
         (Vec::new(), Some(text), out.diagnostics)
@@ -495,6 +506,40 @@ fn holes(
     });
     print_diagnostics(path, &src, &diagnostics);
     to_stdout(&text, "the listing")?;
+    Ok(0)
+}
+
+/// `holes --format csv` of a word-address program, written to standard output (`file`)
+/// as it is made: a regular file ending at `start` bytes, cut back there if the program
+/// is refused or a write fails, or `/dev/null` (`start` none).
+fn holes_csv_written(
+    path: &Path,
+    src: &[u8],
+    d: &Dialect,
+    mut file: std::fs::File,
+    start: Option<u64>,
+) -> Result<i32, Failure> {
+    let (out, written) = holecomp::report::listing::csv_to(src, d, &file);
+    let refused = out.has_errors();
+    if refused || written.is_err() {
+        if let Some(start) = start {
+            stdout::cut_back(&mut file, start).map_err(|e| {
+                Failure(format!(
+                    "{}: the listing could not be taken back from standard output ({}); its file holds a partial listing: delete it",
+                    path.display(),
+                    holecomp::io::reason(&e)
+                ))
+            })?;
+        }
+    }
+    print_diagnostics(path, src, &out.diagnostics);
+    if refused {
+        return Err(Failure(format!(
+            "{}: the program was refused; nothing listed",
+            path.display()
+        )));
+    }
+    written.map_err(|e| stdout_failure("the listing", &e))?;
     Ok(0)
 }
 

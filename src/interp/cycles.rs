@@ -425,13 +425,13 @@ impl Interp<'_> {
     /// such a block passes untouched. `false` (nothing changed) for any other block,
     /// which goes the general way.
     #[inline(always)]
-    pub(super) fn lean_block(
+    pub(super) fn lean_block<O: Observer>(
         &mut self,
         src: &[u8],
         start: usize,
         line: u32,
         buf: &mut Buffers,
-        obs: &mut impl Observer,
+        obs: &mut O,
     ) -> bool {
         let Some(l) = self.lean else {
             return false;
@@ -454,6 +454,10 @@ impl Interp<'_> {
             return false;
         };
         self.seen_content = true;
+        if O::HOLES_ALONE {
+            obs.holes(&buf.holes);
+            return true;
+        }
         obs.block(&BlockView {
             src,
             tokens: &buf.tokens,

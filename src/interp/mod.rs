@@ -226,8 +226,20 @@ pub trait Observer {
     /// view then has no tokens, and its words the token index `usize::MAX`.
     const TOKENS: bool = true;
 
+    /// Whether the observer reads nothing of the usual block (literal coordinates alone
+    /// in a cycle series) but its holes. One that does (a listing) is handed them with
+    /// [`Observer::holes`] instead of the block's whole view; one that does not never
+    /// gets that call.
+    const HOLES_ALONE: bool = false;
+
     /// Called once per block, in program order, until the program ends.
     fn block(&mut self, view: &BlockView<'_>);
+
+    /// The holes of a usual block, in place of [`Observer::block`], for an observer with
+    /// [`Observer::HOLES_ALONE`]. It must implement this: the default does nothing.
+    fn holes(&mut self, holes: &[DrillPoint]) {
+        let _ = holes;
+    }
 }
 
 /// Collects the holes of a program.
@@ -238,8 +250,16 @@ pub(crate) struct HoleCollector {
 }
 
 impl Observer for HoleCollector {
+    // Reads the holes alone.
+    const TOKENS: bool = false;
+    const HOLES_ALONE: bool = true;
+
     fn block(&mut self, view: &BlockView<'_>) {
-        self.holes.extend_from_slice(view.holes);
+        self.holes(view.holes);
+    }
+
+    fn holes(&mut self, holes: &[DrillPoint]) {
+        self.holes.extend_from_slice(holes);
     }
 }
 

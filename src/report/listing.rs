@@ -81,80 +81,74 @@ impl<const N: usize> Field<N> {
     }
 }
 
-/// A whole number as decimal text and the comma after it, kept from row to row: the
-/// index counts up by one and the line stays or grows by one, so the text is carried,
-/// not rewritten. The text of the number after the last is made ready at once, so the
-/// next row copies bytes written a row earlier (copying bytes just written one at a
-/// time would stall the copy until the writes are done).
+/// A whole number as decimal text and the comma after it, carried from row to row: the
+/// index counts up by one and the line stays or grows by one, so the text of the last
+/// row is copied into the listing and, where the number grew by one, its last digits are
+/// counted up in place, in the copy and in the kept text (which is read again only a row
+/// later, when those byte-wide writes are long done: a copy of bytes just written one
+/// at a time would wait for them).
 struct Decimal {
-    /// The number of `texts[now]`; `texts[1 - now]` is the text of the next number.
-    value: Option<u64>,
-    now: usize,
+    /// The number of `bytes` (when `len` > 0).
+    value: u64,
     /// The digits and the comma, left-aligned: `u64::MAX` has 20 digits.
-    texts: [Field<24>; 2],
+    bytes: [u8; 24],
+    /// The text's length with its comma; 0 before the first number.
+    len: usize,
 }
 
 impl Decimal {
     fn new() -> Decimal {
         Decimal {
-            value: None,
-            now: 0,
-            texts: [Field::new(), Field::new()],
+            value: 0,
+            bytes: [0; 24],
+            len: 0,
         }
     }
 
-    /// The text of `n` and a comma.
-    fn of(&mut self, n: u64) -> &Field<24> {
-        match self.value {
-            Some(v) if v == n => {}
-            Some(v) if v.checked_add(1) == Some(n) => {
-                self.now = 1 - self.now;
-                self.value = Some(n);
-                self.prepare_next();
+    /// Appends the text of `n` and a comma.
+    #[inline(always)]
+    fn put(&mut self, out: &mut Vec<u8>, n: u64) {
+        let at = out.len();
+        out.extend_from_slice(&self.bytes);
+        if n != self.value || self.len == 0 {
+            let next = self.len > 0 && self.value.checked_add(1) == Some(n);
+            if !(next && self.count_up(&mut out[at..])) {
+                self.format(n);
+                out.truncate(at);
+                out.extend_from_slice(&self.bytes);
             }
-            _ => {
-                let t = &mut self.texts[self.now];
-                let len = crate::rewrite::format::digit_count(n);
-                crate::rewrite::format::put_digits(&mut t.bytes[..len], n);
-                t.bytes[len] = b',';
-                t.len = len + 1;
-                self.value = Some(n);
-                self.prepare_next();
-            }
+            self.value = n;
         }
-        &self.texts[self.now]
+        out.truncate(at + self.len);
     }
 
-    /// Writes the text of the number after `value` into the other slot: the text of
-    /// `value` plus one, carried through the trailing nines (all nines: a one and as
-    /// many zeros, one digit longer). `u64::MAX` has no next; its slot is left.
-    fn prepare_next(&mut self) {
-        if self.value == Some(u64::MAX) {
-            return;
-        }
-        let [a, b] = &mut self.texts;
-        let (now, next) = if self.now == 0 { (a, b) } else { (b, a) };
-        next.bytes = now.bytes;
-        next.len = now.len;
-        let len = next.len;
-        let digits = &mut next.bytes[..len - 1];
-        let mut i = digits.len();
-        loop {
-            if i == 0 {
-                digits[0] = b'1';
-                next.bytes[len - 1] = b'0';
-                next.bytes[len] = b',';
-                next.len += 1;
-                break;
-            }
+    /// Counts the text up by one, in itself and in `copy` (its copy in the listing),
+    /// through the trailing nines; false (and the text left to be formatted afresh)
+    /// when every digit is a nine, so that the number gains a digit.
+    fn count_up(&mut self, copy: &mut [u8]) -> bool {
+        // The digits end before the comma.
+        let mut i = self.len - 1;
+        while i > 0 {
             i -= 1;
-            if digits[i] == b'9' {
-                digits[i] = b'0';
-            } else {
-                digits[i] += 1;
-                break;
+            let d = self.bytes[i];
+            if d != b'9' {
+                self.bytes[i] = d + 1;
+                copy[i] = d + 1;
+                return true;
             }
+            self.bytes[i] = b'0';
+            copy[i] = b'0';
         }
+        false
+    }
+
+    /// Formats `n` and a comma into the kept text.
+    #[cold]
+    fn format(&mut self, n: u64) {
+        let len = crate::rewrite::format::digit_count(n);
+        crate::rewrite::format::put_digits(&mut self.bytes[..len], n);
+        self.bytes[len] = b',';
+        self.len = len + 1;
     }
 }
 
@@ -181,9 +175,9 @@ impl Figure {
     }
 
     /// Appends `lead`, then `v` with `decimals` decimals ([`push_fixed`]).
+    #[inline(always)]
     fn put(&mut self, out: &mut Vec<u8>, memo: &mut Memo, lead: &[u8], v: f64, decimals: usize) {
-        let key = Some((v.to_bits(), decimals));
-        if self.key == key {
+        if self.key == Some((v.to_bits(), decimals)) {
             // A 16-byte window: the text and what follows it in its row, all written a
             // row ago.
             let window = out.get(self.at..self.at + 16);
@@ -197,6 +191,19 @@ impl Figure {
             }
             return;
         }
+        self.put_new(out, memo, lead, v, decimals);
+    }
+
+    /// [`Figure::put`] of a value other than the last.
+    #[inline(always)]
+    fn put_new(
+        &mut self,
+        out: &mut Vec<u8>,
+        memo: &mut Memo,
+        lead: &[u8],
+        v: f64,
+        decimals: usize,
+    ) {
         let at = out.len();
         out.extend_from_slice(lead);
         let k = out.len();
@@ -206,32 +213,39 @@ impl Figure {
             out.extend_from_slice(&known.text);
             out.truncate(k + usize::from(known.len));
         } else {
-            out.extend_from_slice(&[0; 32]);
-            match crate::rewrite::format::write_fixed(&mut out[k..], v, decimals) {
-                Some(len) => {
-                    out.truncate(k + len);
-                    let free = memo.pending.iter_mut().find(|p| p.is_none());
-                    if let (true, Some(p)) = (len <= 22, free) {
-                        *p = Some(Pending {
-                            set,
-                            bits: v.to_bits(),
-                            decimals,
-                            at: k,
-                            len,
-                        });
-                    }
-                }
-                None => {
-                    out.truncate(k);
-                    let mut s = String::new();
-                    push_fixed(&mut s, v, decimals);
-                    out.extend_from_slice(s.as_bytes());
-                }
-            }
+            Figure::format(out, memo, set, v, decimals);
         }
-        self.key = key;
+        self.key = Some((v.to_bits(), decimals));
         self.at = at;
         self.len = out.len() - at;
+    }
+
+    /// Appends `v` formatted afresh, and notes its text for the memo.
+    #[inline(never)]
+    fn format(out: &mut Vec<u8>, memo: &mut Memo, set: usize, v: f64, decimals: usize) {
+        let k = out.len();
+        out.extend_from_slice(&[0; 32]);
+        match crate::rewrite::format::write_fixed(&mut out[k..], v, decimals) {
+            Some(len) => {
+                out.truncate(k + len);
+                if len <= 22 && memo.waiting < 2 {
+                    memo.pending[memo.waiting] = Pending {
+                        set,
+                        bits: v.to_bits(),
+                        decimals,
+                        at: k,
+                        len,
+                    };
+                    memo.waiting += 1;
+                }
+            }
+            None => {
+                out.truncate(k);
+                let mut s = String::new();
+                push_fixed(&mut s, v, decimals);
+                out.extend_from_slice(s.as_bytes());
+            }
+        }
     }
 }
 
@@ -242,13 +256,14 @@ impl Figure {
 struct Memo {
     slots: Vec<Slot>,
     /// The set, bits, decimals, place and length in the listing of the texts formatted
-    /// in the last row (at most 22 bytes each; X and Y).
-    pending: [Option<Pending>; 2],
+    /// in the last row (at most 22 bytes each; X and Y): the first `waiting`.
+    pending: [Pending; 2],
+    waiting: usize,
 }
 
 /// A text to file: its set, the value's bits and decimals, its place and length in the
 /// listing.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct Pending {
     set: usize,
     bits: u64,
@@ -272,7 +287,8 @@ impl Memo {
     fn new() -> Memo {
         Memo {
             slots: vec![Slot::default(); Memo::SLOTS],
-            pending: [None; 2],
+            pending: [Pending::default(); 2],
+            waiting: 0,
         }
     }
 
@@ -290,12 +306,18 @@ impl Memo {
     }
 
     /// Files the texts formatted in the row before.
+    #[inline(always)]
     fn file(&mut self, out: &[u8]) {
-        for i in 0..2 {
-            if let Some(p) = self.pending[i].take() {
-                self.file_one(out, p);
-            }
+        if self.waiting > 0 {
+            self.file_waiting(out);
         }
+    }
+
+    fn file_waiting(&mut self, out: &[u8]) {
+        for i in 0..self.waiting.min(2) {
+            self.file_one(out, self.pending[i]);
+        }
+        self.waiting = 0;
     }
 
     fn file_one(&mut self, out: &[u8], p: Pending) {
@@ -425,8 +447,8 @@ impl<'d> CsvRows<'d> {
             self.tail.key = key;
         }
         let out = &mut self.out;
-        put(out, self.index.of(h.index as u64));
-        put(out, self.line.of(u64::from(h.line)));
+        self.index.put(out, h.index as u64);
+        self.line.put(out, u64::from(h.line));
         put(out, &self.name);
         self.x.put(out, &mut self.memo, b"", h.x, decimals);
         self.y.put(out, &mut self.memo, b",", h.y, decimals);
@@ -437,9 +459,14 @@ impl<'d> CsvRows<'d> {
 impl Observer for CsvRows<'_> {
     /// A row is made of the holes alone, so the usual block is read without its tokens.
     const TOKENS: bool = false;
+    const HOLES_ALONE: bool = true;
 
     fn block(&mut self, view: &BlockView<'_>) {
-        for h in view.holes {
+        self.holes(view.holes);
+    }
+
+    fn holes(&mut self, holes: &[DrillPoint]) {
+        for h in holes {
             self.row(h);
         }
     }
@@ -458,6 +485,94 @@ pub fn csv(src: &[u8], d: &Dialect) -> (Vec<u8>, Outcome) {
     let mut rows = CsvRows::new(d, (src.len() / 19 + 1).min(1 << 24));
     let out = interp::run(src, d, &mut rows);
     (rows.out, out)
+}
+
+/// The listing written out in pieces of about this size: small enough to stay in the
+/// cache and to reuse the same memory (a listing held whole is fresh memory the kernel
+/// must clear page by page), large enough that the writes cost little.
+const PIECE: usize = 128 << 10;
+
+/// The CSV listing written to `to` in pieces as the holes are found.
+struct Streamed<'d, W> {
+    rows: CsvRows<'d>,
+    to: W,
+    /// Bytes written so far, or the first write's failure (nothing is written after it).
+    written: std::io::Result<u64>,
+    piece: usize,
+}
+
+impl<W: std::io::Write> Streamed<'_, W> {
+    /// Writes what the rows hold and starts the next piece empty.
+    fn flush(&mut self) {
+        let rows = &mut self.rows;
+        // The texts formatted in the last row are filed before their bytes go, and no
+        // figure is copied from bytes that are gone.
+        rows.memo.file(&rows.out);
+        rows.x.key = None;
+        rows.y.key = None;
+        if let Ok(n) = &mut self.written {
+            match self.to.write_all(&rows.out) {
+                Ok(()) => *n += rows.out.len() as u64,
+                Err(e) => self.written = Err(e),
+            }
+        }
+        rows.out.clear();
+    }
+}
+
+impl<W: std::io::Write> Observer for Streamed<'_, W> {
+    const TOKENS: bool = false;
+    const HOLES_ALONE: bool = true;
+
+    fn block(&mut self, view: &BlockView<'_>) {
+        self.holes(view.holes);
+    }
+
+    fn holes(&mut self, holes: &[DrillPoint]) {
+        for h in holes {
+            self.rows.row(h);
+        }
+        if self.rows.out.len() >= self.piece {
+            self.flush();
+        }
+    }
+}
+
+/// Interprets a word-address program and writes its CSV listing to `to` as the holes are
+/// found, in pieces that reuse one buffer: the same bytes as [`csv`], with the run's
+/// outcome and the bytes written (or the first write's failure; nothing more is written
+/// after it). The listing of a program with errors is written as far as it goes: a
+/// caller that must write nothing then takes back what was written (truncates a file) or
+/// writes to memory with [`csv`].
+pub fn csv_to<W: std::io::Write>(
+    src: &[u8],
+    d: &Dialect,
+    to: W,
+) -> (Outcome, std::io::Result<u64>) {
+    csv_in_pieces(src, d, to, PIECE)
+}
+
+fn csv_in_pieces<W: std::io::Write>(
+    src: &[u8],
+    d: &Dialect,
+    to: W,
+    piece: usize,
+) -> (Outcome, std::io::Result<u64>) {
+    let mut s = Streamed {
+        rows: CsvRows::new(d, 0),
+        to,
+        written: Ok(0),
+        piece,
+    };
+    s.rows.out.reserve(piece + 4096);
+    let out = interp::run(src, d, &mut s);
+    s.flush();
+    if s.written.is_ok() {
+        if let Err(e) = s.to.flush() {
+            s.written = Err(e);
+        }
+    }
+    (out, s.written)
 }
 
 /// Renders the holes.
@@ -617,12 +732,65 @@ mod tests {
                 ));
             }
             assert_eq!(streamed, want.as_bytes());
+            // Written out in pieces (after every block, after a few, in the usual size):
+            // the same bytes, whatever the pieces' boundaries.
+            for piece in [0, 1, 50, 333, super::PIECE] {
+                let mut to = Vec::new();
+                let (out3, written) = super::csv_in_pieces(src, &d, &mut to, piece);
+                assert_eq!(out3.holes, collected.len());
+                assert_eq!(written.unwrap(), to.len() as u64);
+                assert_eq!(to, want.as_bytes(), "pieces of {piece}");
+            }
             long_rows += want
                 .lines()
                 .filter(|row| row.split(',').any(|f| f.len() > 32))
                 .count();
         }
         assert!(long_rows >= 4, "{long_rows}");
+    }
+
+    /// A write that fails stops the writing: its failure is returned, and nothing is
+    /// written after it, while the program is read to its end.
+    #[test]
+    fn a_failed_write_is_returned_and_nothing_follows_it() {
+        struct Fails {
+            room: usize,
+            got: Vec<u8>,
+            calls_after: usize,
+        }
+        impl std::io::Write for Fails {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                if self.room == 0 {
+                    self.calls_after += 1;
+                    return Err(std::io::Error::other("disk full"));
+                }
+                let n = b.len().min(self.room);
+                self.room -= n;
+                self.got.extend_from_slice(&b[..n]);
+                Ok(n)
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let mut src = String::from("G21 G90 G0 X0. Y0. Z50.\nG99 G81 X0. Y0. Z-5. R2. F100.\n");
+        for i in 1..500 {
+            src.push_str(&format!("X{i}. Y{}.\n", i % 7));
+        }
+        src.push_str("G80\nM30\n");
+        let d = Dialect::builtin("fanuc").unwrap();
+        let mut to = Fails {
+            room: 1000,
+            got: Vec::new(),
+            calls_after: 0,
+        };
+        let (out, written) = super::csv_in_pieces(src.as_bytes(), &d, &mut to, 64);
+        assert_eq!(out.holes, 500);
+        assert_eq!(written.unwrap_err().to_string(), "disk full");
+        assert_eq!(to.got.len(), 1000);
+        assert_eq!(to.calls_after, 1);
+        let (whole, _) = csv(src.as_bytes(), &d);
+        assert_eq!(to.got, whole[..1000]);
     }
 
     /// The carried decimal text is the number's, counting up, staying, jumping (also
@@ -635,6 +803,7 @@ mod tests {
         seq.extend([u64::MAX - 1, u64::MAX, 5, 19, 20, 20, 21]);
         // A jump down leaves the longer number's digits before the text.
         seq.extend([123, 9, 10, 11, 5_000, 99, 100, 7_777_777, 999, 1_000, 1_001]);
+        seq.extend([0, u64::MAX, 0, 1]);
         // A random walk: mostly one up or the same, sometimes a jump either way.
         let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15);
         let mut n = 0u64;
@@ -648,9 +817,12 @@ mod tests {
             };
             seq.push(n);
         }
+        // Written after what is already in the listing, as in a row.
+        let mut out = b"row,".to_vec();
         for n in seq {
-            let f = d.of(n);
-            assert_eq!(&f.bytes[..f.len], format!("{n},").as_bytes());
+            out.truncate(4);
+            d.put(&mut out, n);
+            assert_eq!(out, format!("row,{n},").as_bytes());
         }
     }
 

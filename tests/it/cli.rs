@@ -143,6 +143,97 @@ fn holes_refuses_an_err_fixture_with_exit_1() {
     assert!(text(&out.stderr).contains(&format!("{}:5:1: error: ", f.rel)));
 }
 
+/// `holes --format csv` written to a file as it is made (`> listing.csv`, `>>`) or to
+/// `/dev/null` lists what it lists through a pipe, byte for byte; a program refused after
+/// more holes than one piece of the listing leaves the file as it was (cut back to its
+/// old end), and one opened for writing from its start (`1<>`) is held whole and written
+/// only when the program has no error.
+#[test]
+fn a_csv_listing_written_as_it_is_made_is_the_piped_one_and_a_refusal_leaves_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut good = String::from("G21 G90 G0 X0. Y0. Z50.\nG99 G81 X0. Y0. Z-5. R2. F100.\n");
+    for i in 1..20_000 {
+        good.push_str(&format!("X{}.{:03} Y{}.5\n", i % 300, i % 1000, i / 300));
+    }
+    let bad = format!("{good}X#101 Y3.\nG80\nM30\n");
+    good.push_str("G80\nM30\n");
+    std::fs::write(dir.path().join("good.nc"), &good).unwrap();
+    std::fs::write(dir.path().join("bad.nc"), &bad).unwrap();
+    let run = |program: &str, to: std::process::Stdio| {
+        Command::new(env!("CARGO_BIN_EXE_holecomp"))
+            .args(["holes", program, "--format", "csv"])
+            .current_dir(dir.path())
+            .stdout(to)
+            .output()
+            .expect("run holecomp")
+    };
+    let piped = run("good.nc", std::process::Stdio::piped());
+    assert_eq!(piped.status.code(), Some(0), "{}", text(&piped.stderr));
+    assert!(piped.stdout.len() > 500_000, "{}", piped.stdout.len());
+    let listing = dir.path().join("listing.csv");
+    let open = |truncate: bool, append: bool| {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(truncate)
+            .append(append)
+            .open(&listing)
+            .unwrap()
+    };
+    // `> listing.csv`
+    let out = run("good.nc", open(true, false).into());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(std::fs::read(&listing).unwrap(), piped.stdout);
+    // `>> listing.csv`: after what the file held.
+    let out = run("good.nc", open(false, true).into());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(
+        std::fs::read(&listing).unwrap(),
+        [&piped.stdout[..], &piped.stdout[..]].concat()
+    );
+    // Refused: the file is cut back to what it held, with `>` (nothing) and `>>`.
+    std::fs::write(&listing, b"kept\n").unwrap();
+    let out = run("bad.nc", open(false, true).into());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("nothing listed"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(
+        text(&out.stderr).contains("bad.nc:20002:1"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(std::fs::read(&listing).unwrap(), b"kept\n");
+    let out = run("bad.nc", open(true, false).into());
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read(&listing).unwrap(), b"");
+    // `1<> listing.csv`: written from its start, over what it holds: held whole.
+    std::fs::write(&listing, b"kept\n").unwrap();
+    let rw = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(&listing)
+        .unwrap();
+    let out = run("bad.nc", rw.into());
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read(&listing).unwrap(), b"kept\n");
+    // `> /dev/null`
+    let null = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/null")
+        .unwrap();
+    let out = run("good.nc", null.into());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let null = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/null")
+        .unwrap();
+    let out = run("bad.nc", null.into());
+    assert_eq!(out.status.code(), Some(1));
+}
+
 #[test]
 fn usage_errors_exit_2() {
     for args in [
