@@ -482,9 +482,11 @@ pub fn csv(src: &[u8], d: &Dialect) -> (Vec<u8>, Outcome) {
     // Untouched room costs no memory, and a longer listing grows as usual. At most 16M
     // rows (under 1 GB) are asked for at once, so that a huge program is not refused
     // room it may never need.
-    let mut rows = CsvRows::new(d, (src.len() / 19 + 1).min(1 << 24));
-    let out = interp::run(src, d, &mut rows);
-    (rows.out, out)
+    // Made in pieces in a buffer that stays in the cache, each piece then appended.
+    let mut whole = crate::io::large_buffer(64 + (src.len() / 19 + 1).min(1 << 24) * 56);
+    let (out, written) = csv_to(src, d, &mut whole);
+    debug_assert!(written.is_ok(), "a Vec takes every write");
+    (whole, out)
 }
 
 /// The listing written out in pieces of about this size: small enough to stay in the
