@@ -446,6 +446,7 @@ fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
     let dialects = word_address_dialects();
     let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15u64);
     let mut xy_blocks = 0;
+    let mut handed = 0;
     for case in 0..3000 {
         let mut src = String::from("G21 G90 G17 G0 X0. Y0. Z50.\n");
         if next().is_multiple_of(8) {
@@ -480,9 +481,11 @@ fn cycle_holes_drilled_lean_are_drilled_as_the_general_way_drills_them() {
             src.push('\n');
         }
         let d = &dialects[case % dialects.len()];
-        assert_every_way_agrees(&src, d);
+        handed += assert_every_way_agrees(&src, d);
     }
     assert!(xy_blocks > 10_000, "{xy_blocks}");
+    // The holes-alone comparison is worth something only if many blocks were handed so.
+    assert!(handed > 3000, "{handed}");
 }
 
 /// The built-in word-address dialects the randomised tests run every program through.
@@ -496,7 +499,7 @@ fn word_address_dialects() -> Vec<Dialect> {
 /// `src` run every fast way (the word buffer's notes; without them each word asked, as
 /// for a dialect that does not take X, Y, Z, R and N as they stand; an observer that
 /// reads no tokens) gives every observer and the outcome what the general way gives.
-fn assert_every_way_agrees(src: &str, d: &Dialect) {
+fn assert_every_way_agrees(src: &str, d: &Dialect) -> usize {
     let general_way = Ways {
         coordinates: false,
         notes: false,
@@ -530,5 +533,35 @@ fn assert_every_way_agrees(src: &str, d: &Dialect) {
         let a = run_with(src.as_bytes(), d, &mut fast, ways);
         assert_eq!(fast.0, general.0, "{src}");
         assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+    }
+    // An observer that reads the holes alone: handed the usual block's holes without
+    // its view, it gets every hole the general way's views hold.
+    let mut general = HolesAlone::<false>::default();
+    run_with(src.as_bytes(), d, &mut general, general_way);
+    let mut alone = HolesAlone::<true>::default();
+    let a = run_with(src.as_bytes(), d, &mut alone, Ways::FAST);
+    assert_eq!(alone.holes, general.holes, "{src}");
+    assert_eq!(format!("{:?}", a), format!("{:?}", b), "{src}");
+    alone.handed
+}
+
+/// The holes of every block; with `ALONE`, as an observer that reads nothing else is
+/// handed them ([`Observer::holes`], counted in `handed`).
+#[derive(Default)]
+struct HolesAlone<const ALONE: bool> {
+    holes: Vec<DrillPoint>,
+    handed: usize,
+}
+
+impl<const A: bool> Observer for HolesAlone<A> {
+    const TOKENS: bool = false;
+    const HOLES_ALONE: bool = A;
+    fn block(&mut self, v: &BlockView<'_>) {
+        self.holes.extend_from_slice(v.holes);
+    }
+    fn holes(&mut self, holes: &[DrillPoint]) {
+        assert!(A, "handed holes alone without asking");
+        self.holes.extend_from_slice(holes);
+        self.handed += 1;
     }
 }
