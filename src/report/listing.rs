@@ -456,22 +456,6 @@ impl<'d> CsvRows<'d> {
     }
 }
 
-impl Observer for CsvRows<'_> {
-    /// A row is made of the holes alone, so the usual block is read without its tokens.
-    const TOKENS: bool = false;
-    const HOLES_ALONE: bool = true;
-
-    fn block(&mut self, view: &BlockView<'_>) {
-        self.holes(view.holes);
-    }
-
-    fn holes(&mut self, holes: &[DrillPoint]) {
-        for h in holes {
-            self.row(h);
-        }
-    }
-}
-
 /// Interprets a word-address program and writes its CSV listing as the holes are found
 /// (no list of the holes is kept): the text of [`holes`] with [`Format::Csv`] (as bytes:
 /// every figure is ASCII, and 50 MB are not checked again for UTF-8), and the run's
@@ -523,6 +507,8 @@ impl<W: std::io::Write> Streamed<'_, W> {
 }
 
 impl<W: std::io::Write> Observer for Streamed<'_, W> {
+    /// A row is made of the holes alone, so the usual block is read without its tokens,
+    /// and its holes are handed without its view.
     const TOKENS: bool = false;
     const HOLES_ALONE: bool = true;
 
