@@ -107,19 +107,18 @@ impl Decimal {
 
     /// Appends the text of `n` and a comma.
     #[inline(always)]
-    fn put(&mut self, out: &mut Vec<u8>, n: u64) {
-        let at = out.len();
-        out.extend_from_slice(&self.bytes);
+    fn put(&mut self, out: &mut Piece, n: u64) {
+        let at = out.len;
+        out.put(&self.bytes, 0);
         if n != self.value || self.len == 0 {
             let next = self.len > 0 && self.value.checked_add(1) == Some(n);
-            if !(next && self.count_up(&mut out[at..])) {
+            if !(next && self.count_up(&mut out.buf[at..])) {
                 self.format(n);
-                out.truncate(at);
-                out.extend_from_slice(&self.bytes);
+                out.put(&self.bytes, 0);
             }
             self.value = n;
         }
-        out.truncate(at + self.len);
+        out.len = at + self.len;
     }
 
     /// Counts the text up by one, in itself and in `copy` (its copy in the listing),
@@ -176,58 +175,44 @@ impl Figure {
 
     /// Appends `lead`, then `v` with `decimals` decimals ([`push_fixed`]).
     #[inline(always)]
-    fn put(&mut self, out: &mut Vec<u8>, memo: &mut Memo, lead: &[u8], v: f64, decimals: usize) {
+    fn put(&mut self, out: &mut Piece, memo: &mut Memo, comma: bool, v: f64, decimals: usize) {
         if self.key == Some((v.to_bits(), decimals)) {
             // A 16-byte window: the text and what follows it in its row, all written a
-            // row ago.
-            let window = out.get(self.at..self.at + 16);
+            // row ago (the piece has room after its text).
+            let window = out.buf.get(self.at..self.at + 16);
             match window.map(<[u8; 16]>::try_from) {
-                Some(Ok(w)) if self.len <= 16 => {
-                    let end = out.len();
-                    out.extend_from_slice(&w);
-                    out.truncate(end + self.len);
-                }
-                _ => out.extend_from_within(self.at..self.at + self.len),
+                Some(Ok(w)) if self.len <= 16 => out.put(&w, self.len),
+                _ => out.repeat(self.at, self.len),
             }
             return;
         }
-        self.put_new(out, memo, lead, v, decimals);
+        self.put_new(out, memo, comma, v, decimals);
     }
 
     /// [`Figure::put`] of a value other than the last.
     #[inline(always)]
-    fn put_new(
-        &mut self,
-        out: &mut Vec<u8>,
-        memo: &mut Memo,
-        lead: &[u8],
-        v: f64,
-        decimals: usize,
-    ) {
-        let at = out.len();
-        out.extend_from_slice(lead);
-        let k = out.len();
+    fn put_new(&mut self, out: &mut Piece, memo: &mut Memo, comma: bool, v: f64, decimals: usize) {
+        let at = out.len;
+        out.put(b",", usize::from(comma));
         let set = Memo::set(v, decimals);
         if let Some(known) = memo.get(set, v, decimals) {
             // Straight from the slot: a copy through a local would wait for its writes.
-            out.extend_from_slice(&known.text);
-            out.truncate(k + usize::from(known.len));
+            out.put(&known.text, usize::from(known.len));
         } else {
             Figure::format(out, memo, set, v, decimals);
         }
         self.key = Some((v.to_bits(), decimals));
         self.at = at;
-        self.len = out.len() - at;
+        self.len = out.len - at;
     }
 
     /// Appends `v` formatted afresh, and notes its text for the memo.
     #[inline(never)]
-    fn format(out: &mut Vec<u8>, memo: &mut Memo, set: usize, v: f64, decimals: usize) {
-        let k = out.len();
-        out.extend_from_slice(&[0; 32]);
-        match crate::rewrite::format::write_fixed(&mut out[k..], v, decimals) {
+    fn format(out: &mut Piece, memo: &mut Memo, set: usize, v: f64, decimals: usize) {
+        let k = out.len;
+        match crate::rewrite::format::write_fixed(&mut out.buf[k..k + 32], v, decimals) {
             Some(len) => {
-                out.truncate(k + len);
+                out.len = k + len;
                 if len <= 22 && memo.waiting < 2 {
                     memo.pending[memo.waiting] = Pending {
                         set,
@@ -240,10 +225,9 @@ impl Figure {
                 }
             }
             None => {
-                out.truncate(k);
                 let mut s = String::new();
                 push_fixed(&mut s, v, decimals);
-                out.extend_from_slice(s.as_bytes());
+                out.extend(s.as_bytes());
             }
         }
     }
@@ -359,14 +343,76 @@ struct Tail {
 }
 
 /// Appends the text of `f` to `out`: a short one as the whole `N`-byte buffer, a
-/// fixed-size move, and then the bytes after its text dropped again.
-fn put<const N: usize>(out: &mut Vec<u8>, f: &Field<N>) {
+/// fixed-size move (the bytes after its text are written over by what follows).
+#[inline(always)]
+fn put<const N: usize>(out: &mut Piece, f: &Field<N>) {
     if f.len <= N {
-        let at = out.len();
-        out.extend_from_slice(&f.bytes);
-        out.truncate(at + f.len);
+        out.put(&f.bytes, f.len);
     } else {
-        out.extend_from_slice(&f.long);
+        out.extend(&f.long);
+    }
+}
+
+/// The piece of the listing being made: zeroed bytes of which the first `len` are made,
+/// and after them always room for a row of usual fields ([`Piece::ROW`]), so that each
+/// field is copied as a fixed-size array whose bytes after its text the next field
+/// writes over; a longer field makes room for itself first.
+struct Piece {
+    buf: Vec<u8>,
+    len: usize,
+}
+
+impl Piece {
+    /// Room for a row of usual fields at their widest: two numbers (24 bytes each), a
+    /// cycle name (32), two figures with their comma (1 + 32 each) and a tail (32).
+    const ROW: usize = 256;
+
+    /// An empty piece with room for `size` bytes and a row.
+    fn new(size: usize) -> Piece {
+        Piece {
+            buf: vec![0; size + Piece::ROW],
+            len: 0,
+        }
+    }
+
+    /// The bytes made.
+    fn made(&self) -> &[u8] {
+        &self.buf[..self.len]
+    }
+
+    /// Makes sure `extra` bytes and a row fit after the bytes made.
+    #[inline(always)]
+    fn room(&mut self, extra: usize) {
+        if self.len + extra + Piece::ROW > self.buf.len() {
+            self.grow(extra);
+        }
+    }
+
+    #[cold]
+    fn grow(&mut self, extra: usize) {
+        let want = (self.len + extra + Piece::ROW).max(2 * self.buf.len());
+        self.buf.resize(want, 0);
+    }
+
+    /// Copies all of `bytes` after the bytes made and counts the first `n` of them made.
+    #[inline(always)]
+    fn put<const N: usize>(&mut self, bytes: &[u8; N], n: usize) {
+        self.buf[self.len..self.len + N].copy_from_slice(bytes);
+        self.len += n;
+    }
+
+    /// Appends `bytes` of any length.
+    fn extend(&mut self, bytes: &[u8]) {
+        self.room(bytes.len());
+        self.buf[self.len..self.len + bytes.len()].copy_from_slice(bytes);
+        self.len += bytes.len();
+    }
+
+    /// Appends again the `n` bytes made at `at`.
+    fn repeat(&mut self, at: usize, n: usize) {
+        self.room(n);
+        self.buf.copy_within(at..at + n, self.len);
+        self.len += n;
     }
 }
 
@@ -379,7 +425,7 @@ pub(crate) struct CsvRows<'d> {
     /// The cycle of the last row, and its name and a comma.
     cycle: Option<CycleId>,
     name: Field<32>,
-    out: Vec<u8>,
+    out: Piece,
     tail: Tail,
     index: Decimal,
     line: Decimal,
@@ -389,11 +435,10 @@ pub(crate) struct CsvRows<'d> {
 }
 
 impl<'d> CsvRows<'d> {
-    /// The header alone, with room for `rows` rows.
-    fn new(d: &'d Dialect, rows: usize) -> CsvRows<'d> {
-        // About 50 bytes a row.
-        let mut out = crate::io::large_buffer(64 + rows * 56);
-        out.extend_from_slice(b"index,line,cycle,x,y,z,r,units,inherited\n");
+    /// The header alone, in a piece with room for `piece` bytes.
+    fn new(d: &'d Dialect, piece: usize) -> CsvRows<'d> {
+        let mut out = Piece::new(piece);
+        out.extend(b"index,line,cycle,x,y,z,r,units,inherited\n");
         CsvRows {
             names: CycleNames {
                 d,
@@ -416,7 +461,8 @@ impl<'d> CsvRows<'d> {
 
     /// Appends the row of `h`: six fields, each with its separators.
     fn row(&mut self, h: &DrillPoint) {
-        self.memo.file(&self.out);
+        self.out.room(0);
+        self.memo.file(self.out.made());
         // Compared in place: a copy of the hole's cycle, just written field by field,
         // would wait for those writes.
         if self.cycle.as_ref() != Some(&h.cycle) {
@@ -450,8 +496,8 @@ impl<'d> CsvRows<'d> {
         self.index.put(out, h.index as u64);
         self.line.put(out, u64::from(h.line));
         put(out, &self.name);
-        self.x.put(out, &mut self.memo, b"", h.x, decimals);
-        self.y.put(out, &mut self.memo, b",", h.y, decimals);
+        self.x.put(out, &mut self.memo, false, h.x, decimals);
+        self.y.put(out, &mut self.memo, true, h.y, decimals);
         put(out, &self.tail.text);
     }
 }
@@ -493,16 +539,16 @@ impl<W: std::io::Write> Streamed<'_, W> {
         let rows = &mut self.rows;
         // The texts formatted in the last row are filed before their bytes go, and no
         // figure is copied from bytes that are gone.
-        rows.memo.file(&rows.out);
+        rows.memo.file(rows.out.made());
         rows.x.key = None;
         rows.y.key = None;
         if let Ok(n) = &mut self.written {
-            match self.to.write_all(&rows.out) {
-                Ok(()) => *n += rows.out.len() as u64,
+            match self.to.write_all(rows.out.made()) {
+                Ok(()) => *n += rows.out.len as u64,
                 Err(e) => self.written = Err(e),
             }
         }
-        rows.out.clear();
+        rows.out.len = 0;
     }
 }
 
@@ -520,7 +566,7 @@ impl<W: std::io::Write> Observer for Streamed<'_, W> {
         for h in holes {
             self.rows.row(h);
         }
-        if self.rows.out.len() >= self.piece {
+        if self.rows.out.len >= self.piece {
             self.flush();
         }
     }
@@ -547,12 +593,11 @@ fn csv_in_pieces<W: std::io::Write>(
     piece: usize,
 ) -> (Outcome, std::io::Result<u64>) {
     let mut s = Streamed {
-        rows: CsvRows::new(d, 0),
+        rows: CsvRows::new(d, piece),
         to,
         written: Ok(0),
         piece,
     };
-    s.rows.out.reserve(piece + 4096);
     let out = interp::run(src, d, &mut s);
     s.flush();
     if s.written.is_ok() {
@@ -571,12 +616,16 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
     };
     match format {
         Format::Csv => {
-            let mut rows = CsvRows::new(d, holes.len());
-            for h in holes {
-                rows.row(h);
-            }
+            let mut s = Streamed {
+                rows: CsvRows::new(d, PIECE),
+                to: Vec::new(),
+                written: Ok(0),
+                piece: PIECE,
+            };
+            s.holes(holes);
+            s.flush();
             // Built from ASCII figures and the names' UTF-8: never lossy.
-            String::from_utf8(rows.out)
+            String::from_utf8(s.to)
                 .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
         }
         Format::Json => {
@@ -806,11 +855,12 @@ mod tests {
             seq.push(n);
         }
         // Written after what is already in the listing, as in a row.
-        let mut out = b"row,".to_vec();
+        let mut out = super::Piece::new(0);
+        out.extend(b"row,");
         for n in seq {
-            out.truncate(4);
+            out.len = 4;
             d.put(&mut out, n);
-            assert_eq!(out, format!("row,{n},").as_bytes());
+            assert_eq!(out.made(), format!("row,{n},").as_bytes());
         }
     }
 
