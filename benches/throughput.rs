@@ -269,7 +269,16 @@ fn check_grid(src: &[u8], d: &Dialect) {
     );
 }
 
-/// The file the `holes-csv` phase writes its listing to (one per child).
+/// Untimed, before each run of a phase: the last run's listing file is removed, as the
+/// shell has emptied `listing.csv` before `holes --format csv > listing.csv` starts (the
+/// run would otherwise pay for dropping the last run's 53 MB from the page cache).
+fn before_run(name: &str) {
+    if name == "holes-csv-file" {
+        let _ = std::fs::remove_file(listing_path());
+    }
+}
+
+/// The file the `holes-csv-file` phase writes its listing to (one per child).
 fn listing_path() -> std::path::PathBuf {
     std::env::temp_dir().join(format!("holecomp-bench-{}.csv", std::process::id()))
 }
@@ -305,6 +314,7 @@ fn child(name: &str, holes: usize) {
     let (mut best, mut best_cpu) = (f64::INFINITY, f64::INFINITY);
     let mut check = 0;
     for _ in 0..RUNS {
+        before_run(name);
         let (t, cpu) = (Instant::now(), cpu_seconds());
         check = black_box(phase(name, black_box(&src), &d));
         best = best.min(t.elapsed().as_secs_f64());
@@ -359,6 +369,7 @@ fn pair_child(name: &str, holes: usize) {
         let (t, cpu) = (Instant::now(), cpu_seconds());
         black_box(peer(black_box(&src)));
         let (peer_s, peer_cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+        before_run(name);
         let (t, cpu) = (Instant::now(), cpu_seconds());
         black_box(phase(name, black_box(&src), &d));
         ratios.push(peer_s / t.elapsed().as_secs_f64());
