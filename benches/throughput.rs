@@ -488,7 +488,7 @@ fn main() {
         }
     }
     println!(
-        "{:<10} {:>9} {:>10} {:>9} {:>10} {:>11} {:>12}",
+        "{:<14} {:>9} {:>10} {:>9} {:>10} {:>11} {:>12}",
         "phase", "MB/s", "median s", "cpu s", "peak MB", "peak/input", "phase MB"
     );
     let mut secs = Vec::new();
@@ -500,7 +500,7 @@ fn main() {
         let base = median(figs.iter().map(|f| f.base_kb).collect());
         secs.push((*name, s));
         println!(
-            "{name:<10} {:>9.1} {:>10.4} {:>9.4} {:>10.1} {:>10.2}x {:>12.1}{}",
+            "{name:<14} {:>9.1} {:>10.4} {:>9.4} {:>10.1} {:>10.2}x {:>12.1}{}",
             first.size / 1e6 / s,
             s,
             cpu,
@@ -525,7 +525,7 @@ fn main() {
                 "the peer's parse speed"
             };
             println!(
-                "{name:<10} {:>6.2}x {what} (median of {} rounds of {RUNS} alternating runs; CPU time {:.2}x)",
+                "{name:<14} {:>6.2}x {what} (median of {} rounds of {RUNS} alternating runs; CPU time {:.2}x)",
                 median(pairs.iter().map(|p| p.0).collect()),
                 rounds,
                 median(pairs.iter().map(|p| p.1).collect()),
@@ -535,14 +535,14 @@ fn main() {
     if let Some(ch) = secs.iter().find(|s| s.0 == "check").map(|s| s.1) {
         for name in ["holes-csv", "holes-csv-file", "holes-csv-mem"] {
             if let Some(csv) = secs.iter().find(|s| s.0 == name).map(|s| s.1) {
-                println!("{name:<13} {:>6.2}x the time of check", csv / ch);
+                println!("{name:<14} {:>6.2}x the time of check", csv / ch);
             }
         }
     }
     // Scaling: per-hole cost of check and holes-csv from 10k to 1M holes.
     if picked.is_none() || std::env::var("HOLECOMP_BENCH_SCALING").is_ok() {
         println!(
-            "{:<10} {:>12} {:>12} {:>12}",
+            "{:<14} {:>12} {:>12} {:>12}",
             "ns/hole", "10k", "100k", "1M"
         );
         for name in ["check", "holes-csv"] {
@@ -557,7 +557,7 @@ fn main() {
                 })
                 .collect();
             println!(
-                "{name:<10} {:>12.1} {:>12.1} {:>12.1}   (1M / 100k: {:.2})",
+                "{name:<14} {:>12.1} {:>12.1} {:>12.1}   (1M / 100k: {:.2})",
                 cells[0],
                 cells[1],
                 cells[2],
