@@ -15,6 +15,8 @@ use serde::Serialize;
 
 use super::{Outside, Vec3};
 
+mod aligned;
+
 /// One corner reference hole as the surface needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Corner {
@@ -152,8 +154,8 @@ struct Patch {
 }
 
 /// The constants of a patch's inversion: the edge vectors `e = q10 - q00`, `f = q01 -
-/// q00`, the twist `g`, `k2 = g × f`, `e × f`, and whether the quadratic in `v` is
-/// linear.
+/// q00`, the twist `g`, `k2 = g × f`, `e × f`, whether the quadratic in `v` is linear,
+/// and whether the patch is a rectangle along the plane's axes ([`aligned`]).
 #[derive(Clone, Copy, Debug)]
 struct Inverse {
     e: [f64; 2],
@@ -162,6 +164,7 @@ struct Inverse {
     k2: f64,
     exf: f64,
     linear: bool,
+    aligned: bool,
 }
 
 /// The (piecewise) bilinear error surface.
@@ -228,18 +231,18 @@ impl Patch {
         ];
         let k2 = cross(g, f);
         let exf = cross(e, f);
-        Patch {
-            corners,
-            q,
-            inv: Inverse {
-                e,
-                f,
-                g,
-                k2,
-                exf,
-                linear: k2.abs() <= 1e-12 * exf.abs(),
-            },
-        }
+        let linear = k2.abs() <= 1e-12 * exf.abs();
+        let mut inv = Inverse {
+            e,
+            f,
+            g,
+            k2,
+            exf,
+            linear,
+            aligned: false,
+        };
+        inv.aligned = aligned::is_aligned(&inv);
+        Patch { corners, q, inv }
     }
 
     fn check(&self) -> Result<(), LatticeError> {
@@ -310,41 +313,15 @@ impl Patch {
     /// waited for the two stores that made it).
     #[inline(always)]
     fn invert(&self, p: [f64; 2]) -> [f64; 2] {
-        let Inverse {
-            e,
-            f,
-            g,
-            k2,
-            exf,
-            linear,
-        } = self.inv;
+        let Inverse { e, f, g, .. } = self.inv;
         let h = sub(p, self.q[0]);
-        let k1 = exf + cross(h, g);
-        let k0 = cross(h, e);
-        let u_of = |v: f64| {
-            let a = [e[0] + v * g[0], e[1] + v * g[1]];
-            let r = [h[0] - v * f[0], h[1] - v * f[1]];
-            (r[0] * a[0] + r[1] * a[1]) / (a[0] * a[0] + a[1] * a[1])
-        };
-        let mut best = if linear {
-            let v = -k0 / k1;
-            [u_of(v), v]
-        } else {
-            let disc = (k1 * k1 - 4.0 * k0 * k2).max(0.0);
-            let qq = -0.5 * (k1 + k1.signum() * disc.sqrt());
-            let roots = [qq / k2, if qq != 0.0 { k0 / qq } else { qq / k2 }];
-            let mut best = [f64::NAN; 2];
-            let mut best_d = f64::INFINITY;
-            for v in roots {
-                let u = u_of(v);
-                let d = (u - u.clamp(0.0, 1.0)).abs() + (v - v.clamp(0.0, 1.0)).abs();
-                if u.is_finite() && v.is_finite() && d < best_d {
-                    best = [u, v];
-                    best_d = d;
-                }
-            }
-            best
-        };
+        // An aligned patch's start, where it is given, is the closed form's, bit for bit.
+        let start = self
+            .inv
+            .aligned
+            .then(|| aligned::start(&self.inv, h))
+            .flatten();
+        let mut best = start.unwrap_or_else(|| self.inv.start(h));
         if !best.iter().all(|c| c.is_finite()) {
             best = [0.5, 0.5];
         }
@@ -390,6 +367,49 @@ impl Patch {
 /// Blend weights of P00, P10, P11, P01.
 fn weights(u: f64, v: f64) -> [f64; 4] {
     [(1.0 - u) * (1.0 - v), u * (1.0 - v), u * v, (1.0 - u) * v]
+}
+
+impl Inverse {
+    /// The closed form of `S0(u, v) = q00 + h`: the root of the quadratic in `v` (the
+    /// linear equation when the patch has no twist) and the `u` of it; the one nearer
+    /// the patch of the two roots. May be NaN or infinite (far outside, or no real root).
+    #[inline(always)]
+    fn start(&self, h: [f64; 2]) -> [f64; 2] {
+        let Inverse {
+            e,
+            f,
+            g,
+            k2,
+            exf,
+            linear,
+            ..
+        } = *self;
+        let k1 = exf + cross(h, g);
+        let k0 = cross(h, e);
+        let u_of = |v: f64| {
+            let a = [e[0] + v * g[0], e[1] + v * g[1]];
+            let r = [h[0] - v * f[0], h[1] - v * f[1]];
+            (r[0] * a[0] + r[1] * a[1]) / (a[0] * a[0] + a[1] * a[1])
+        };
+        if linear {
+            let v = -k0 / k1;
+            return [u_of(v), v];
+        }
+        let disc = (k1 * k1 - 4.0 * k0 * k2).max(0.0);
+        let qq = -0.5 * (k1 + k1.signum() * disc.sqrt());
+        let roots = [qq / k2, if qq != 0.0 { k0 / qq } else { qq / k2 }];
+        let mut best = [f64::NAN; 2];
+        let mut best_d = f64::INFINITY;
+        for v in roots {
+            let u = u_of(v);
+            let d = (u - u.clamp(0.0, 1.0)).abs() + (v - v.clamp(0.0, 1.0)).abs();
+            if u.is_finite() && v.is_finite() && d < best_d {
+                best = [u, v];
+                best_d = d;
+            }
+        }
+        best
+    }
 }
 
 impl BilinearSurface {
