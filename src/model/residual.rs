@@ -414,13 +414,21 @@ impl VectorField {
 
     /// Mean and standard deviation of each component at `p`: the field's where it is
     /// on; where it is off, mean zero and [`off_sd`](Self::off_sd).
+    /// Inlined, so the usual answer (every component off) is not returned through memory.
+    #[inline]
     pub(crate) fn predict(&self, p: &super::Vec3) -> (super::Vec3, super::Vec3) {
-        let mut mean = super::Vec3::zeros();
-        let mut sd = self.off_sd;
         if !self.any() {
             // Every component off (the usual few reference holes): nothing to evaluate.
-            return (mean, sd);
+            return (super::Vec3::zeros(), self.off_sd);
         }
+        self.predict_fields(p)
+    }
+
+    /// [`VectorField::predict`] where a component is on.
+    #[inline(never)]
+    fn predict_fields(&self, p: &super::Vec3) -> (super::Vec3, super::Vec3) {
+        let mut mean = super::Vec3::zeros();
+        let mut sd = self.off_sd;
         let q: Vec<f64> = self.inputs.iter().map(|&k| p[k]).collect();
         for (k, c) in self.components.iter().enumerate() {
             if let Some(f) = &c.field {

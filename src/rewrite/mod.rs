@@ -502,7 +502,11 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                         return v;
                     }
                 }
-                w.word(letter, value, dec)
+                let written = w.word(letter, value, dec);
+                // In force from here on: the next holes ask about it.
+                self.decimals
+                    .written(written, w.sibling.frac_digits.max(dec), dec);
+                written
             }
         }
     }
@@ -548,9 +552,10 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
     }
 
     /// An empty writer for the same block as `w`, for words a block rarely needs (a
-    /// cycle's R and Z): its buffer is allocated only if it writes.
-    fn another(&self, w: &Writer) -> Writer {
-        Writer::new(w.spaced, w.lower, w.sibling)
+    /// cycle's R and Z): a kept buffer (recycled after the hole), else one allocated
+    /// only if it writes.
+    fn another(&mut self, w: &Writer) -> Writer {
+        self.writer(w.spaced, w.lower, w.sibling)
     }
 
     /// Keeps a used writer's buffer for the next.

@@ -93,13 +93,19 @@ impl DecimalsMemo {
         }
     }
 
+    /// The slot of `(bits, min)`: the top bits of a multiplicative hash, so values a unit
+    /// apart land apart.
+    #[inline]
+    fn slot(&self, bits: u64, min: usize) -> &std::cell::Cell<(u64, usize, Option<usize>)> {
+        let key = (bits ^ min as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        &self.slots[(key >> 58) as usize % Self::SLOTS]
+    }
+
     /// `decimals_of(v, min)`.
     #[inline]
     pub(crate) fn of(&self, v: f64, min: usize) -> Option<usize> {
         let bits = v.to_bits();
-        // The top bits of a multiplicative hash: values a unit apart land apart.
-        let key = (bits ^ min as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        let slot = &self.slots[(key >> 58) as usize % Self::SLOTS];
+        let slot = self.slot(bits, min);
         let (b, m, d) = slot.get();
         if b == bits && m == min {
             return d;
@@ -107,6 +113,26 @@ impl DecimalsMemo {
         let d = decimals_of(v, min);
         slot.set((bits, min, d));
         d
+    }
+
+    /// Remembers `decimals_of(v, min)` for `v`, the value a number just written with
+    /// `decimals` digits after the point reads back as (a word the rewriter inserts: the
+    /// value in force it asks about at the next holes), where it is known without
+    /// computing it: `Some(min)` when `decimals` is `min` (below 10) and the digits, as
+    /// an integer `n`, are below 2^49. Why: the text's value is `n / 10^min` correctly
+    /// rounded (the formatter's integer path divides the two exact numbers, the standard
+    /// formatter's is parsed); times `10^min` that is `n` within `n·2^-52 < 1/8`, which
+    /// [`round`] takes to `n`, and `n / 10^min` is `v` again, the same division: the
+    /// first digit count [`decimals_of`] tries is `min`, and it writes `v`. (A G20/G21
+    /// conversion or a finer style asks `decimals_of` as before.) A test holds it to
+    /// `decimals_of`. Without it, every new Z, R or Y in force missed the memo once.
+    #[inline]
+    pub(crate) fn written(&self, v: f64, decimals: usize, min: usize) {
+        const DIGITS_BELOW: f64 = (1u64 << 49) as f64;
+        if decimals == min && min < 10 && v.abs() * pow10(min) < DIGITS_BELOW {
+            self.slot(v.to_bits(), min)
+                .set((v.to_bits(), min, Some(min)));
+        }
     }
 }
 
@@ -308,6 +334,47 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// What [`DecimalsMemo::written`] remembers for a number written by the formatter is
+    /// `decimals_of`'s answer: values of every size and sign (some past the bound, some
+    /// ties), at the digit counts and styles the rewriter writes with.
+    #[test]
+    fn a_written_number_is_remembered_as_decimals_of_answers() {
+        use crate::rewrite::format::{push_number, Style};
+        let mut next = crate::testing::xorshift(0x51af_d7ed_558c_cd01);
+        let mut remembered = 0;
+        for i in 0..300_000u32 {
+            let scale = 10f64.powi((next() % 17) as i32 - 6);
+            let f = (next() >> 11) as f64 / (1u64 << 53) as f64;
+            let v = match i % 5 {
+                0 => (f - 0.5) * scale,
+                // On a grid, near a tie, huge, or tiny.
+                1 => (next() % 10_000_000) as f64 * 0.0005 - 2000.0,
+                2 => ((next() % 2_000_000) as f64 + 0.5) / 1000.0,
+                3 => (f - 0.5) * 1e13,
+                _ => f64::from_bits(next()),
+            };
+            let min = [3, 4, 0, 1, 9, 3][(i % 6) as usize];
+            let frac = [0, 3, 4, 2][((i / 6) % 4) as usize];
+            let style = Style {
+                frac_digits: frac,
+                plus: i % 7 == 0,
+                bare_point: i % 11 == 0,
+                pad: if i % 13 == 0 { 3 } else { 0 },
+            };
+            let mut text = String::new();
+            let w = push_number(&mut text, v, style, min);
+            let memo = DecimalsMemo::new();
+            memo.written(w, frac.max(min), min);
+            let (b, m, d) = memo.slot(w.to_bits(), min).get();
+            if b == w.to_bits() && m == min {
+                remembered += 1;
+                assert_eq!(d, decimals_of(w, min), "{v:e} -> {text} ({w:e}) at {min}");
+            }
+            assert_eq!(memo.of(w, min), decimals_of(w, min), "{v:e} {text} {min}");
+        }
+        assert!(remembered > 100_000, "{remembered}");
     }
 
     #[test]
