@@ -343,15 +343,18 @@ impl<'s, 'w> Stream<'s, 'w> {
             .as_ref()
             .is_some_and(|h| g.lo <= h.last_hi + reach);
         // One line whose line end the patches leave alone and whose texts add none: the
-        // new text is one line too.
+        // new text is one line too. The group's texts are `texts` end to end (each patch's
+        // appended as it came), so one search covers them all.
         if !self.fast
             || g.lo != g.hi
             || self.color != Color::Never
             || !joins
             || old[b.end - 1] != b'\n'
-            || self.patches.iter().any(|(r, t)| {
-                r.start < b.start || r.end >= b.end || has_line_end(&texts[t.clone()])
-            })
+            || has_line_end(texts)
+            || self
+                .patches
+                .iter()
+                .any(|(r, _)| r.start < b.start || r.end >= b.end)
         {
             return Ok(false);
         }
