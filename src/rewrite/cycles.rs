@@ -82,8 +82,8 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
             );
             self.cpos[a] = Some(w);
         }
-        ins.text.push_str(&ins_z.text);
-        ins.text.push_str(&ins_r.text);
+        ins.text.extend_from_slice(&ins_z.text);
+        ins.text.extend_from_slice(&ins_r.text);
         self.recycle(ins_z);
         self.recycle(ins_r);
         let old = old_z.map(|z| z.max(r_c));
@@ -180,7 +180,7 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
                 {
                     break;
                 }
-                lines.push_str(line.text.trim_start());
+                format::push_ascii(&mut lines, line.text.trim_ascii_start());
                 lines.push_str(&nl);
                 self.recycle(line);
             }

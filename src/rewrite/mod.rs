@@ -361,7 +361,8 @@ impl Ctx {
 /// or without a space before each, in its letter case, numbers in the style of a word
 /// it has (`sibling`) but never signed, bare or padded.
 struct Writer {
-    text: String,
+    /// The words, ASCII (checked as UTF-8 with the patch arena, as replaced numbers are).
+    text: Vec<u8>,
     spaced: bool,
     lower: bool,
     sibling: Style,
@@ -370,7 +371,7 @@ struct Writer {
 impl Writer {
     fn new(spaced: bool, lower: bool, sibling: Style) -> Writer {
         Writer {
-            text: String::new(),
+            text: Vec::new(),
             spaced,
             lower,
             sibling,
@@ -386,14 +387,18 @@ impl Writer {
             ..self.sibling
         };
         if self.spaced {
-            self.text.push(' ');
+            self.text.push(b' ');
         }
-        self.text.push(if self.lower {
+        let letter = if self.lower {
             letter.to_ascii_lowercase() as char
         } else {
             letter as char
-        });
-        format::push_number(&mut self.text, value, style, min_decimals)
+        };
+        let mut utf8 = [0; 4];
+        self.text
+            .extend_from_slice(letter.encode_utf8(&mut utf8).as_bytes());
+        // The bytes of `push_number`'s text and its value, without a UTF-8 check a word.
+        format::push_number_bytes(&mut self.text, value, style, min_decimals)
     }
 }
 
@@ -422,7 +427,7 @@ struct Rewriter<'d, 'e, F> {
     /// Whether a hole was seen: a program without holes is left as it is (no patch).
     seen_hole: bool,
     /// Buffers of used [`Writer`]s.
-    spare: Vec<String>,
+    spare: Vec<Vec<u8>>,
     diags: Vec<Diagnostic>,
     /// The corrected program's position.
     cpos: Position,
@@ -537,7 +542,8 @@ impl<F: FnMut(&DrillPoint) -> Target> Rewriter<'_, '_, F> {
 
     fn flush(&mut self, at: usize, w: Writer) {
         if !w.text.is_empty() {
-            self.patches.push(at..at, &w.text);
+            self.patches
+                .push_with(at..at, |t| t.extend_from_slice(&w.text));
         }
         self.recycle(w);
     }
