@@ -521,18 +521,23 @@ fn holes_csv_written(
 ) -> Result<i32, Failure> {
     let (out, written) = holecomp::report::listing::csv_to(src, d, &file);
     let refused = out.has_errors();
-    if refused || written.is_err() {
-        if let Some(start) = start {
-            stdout::cut_back(&mut file, start).map_err(|e| {
-                Failure(format!(
-                    "{}: the listing could not be taken back from standard output ({}); its file holds a partial listing: delete it",
-                    path.display(),
-                    holecomp::io::reason(&e)
-                ))
-            })?;
+    // What was written is taken back (if anything was).
+    let mut left = None;
+    if let (true, Some(start)) = (refused || written.is_err(), start) {
+        let grown = file.metadata().map_or(true, |m| m.len() != start);
+        if grown {
+            left = stdout::cut_back(&mut file, start).err();
         }
     }
     print_diagnostics(path, src, &out.diagnostics);
+    if let (Some(e), Some(start)) = (left, start) {
+        return Err(Failure(format!(
+            "{}: {}; the listing written to standard output could not be taken back ({}): its file holds a partial listing after its first {start} bytes, delete them",
+            path.display(),
+            if refused { "the program was refused" } else { "the listing could not be written" },
+            holecomp::io::reason(&e)
+        )));
+    }
     if refused {
         return Err(Failure(format!(
             "{}: the program was refused; nothing listed",

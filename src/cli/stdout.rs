@@ -36,10 +36,14 @@ impl Stdout {
                 return Stdout::Held;
             };
             if meta.is_file() {
-                // At the end (`>` or `>>`): cutting back to it restores the file. Written
-                // from anywhere else (`1<>file`), bytes after it would be overwritten.
-                return match file.stream_position() {
-                    Ok(at) if at == meta.len() => Stdout::File { file, start: at },
+                // Opened to append (`>>`: every write goes to the end, wherever the offset
+                // is) or at the end (`>`): cutting back to the end restores the file.
+                // Written from anywhere else (`1<>file`), bytes after it would be
+                // overwritten.
+                let end = meta.len();
+                return match (appends(), file.stream_position()) {
+                    (true, _) => Stdout::File { file, start: end },
+                    (false, Ok(at)) if at == end => Stdout::File { file, start: at },
                     _ => Stdout::Held,
                 };
             }
@@ -54,6 +58,23 @@ impl Stdout {
         #[cfg(not(unix))]
         Stdout::Held
     }
+}
+
+/// Whether standard output was opened to append (`O_APPEND`), as Linux states it in
+/// `/proc/self/fdinfo/1` (`flags:` in octal); false where that cannot be read.
+fn appends() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let Ok(info) = std::fs::read_to_string("/proc/self/fdinfo/1") else {
+            return false;
+        };
+        info.lines()
+            .find_map(|l| l.strip_prefix("flags:"))
+            .and_then(|f| i64::from_str_radix(f.trim(), 8).ok())
+            .is_some_and(|f| f & i64::from(libc::O_APPEND) != 0)
+    }
+    #[cfg(not(target_os = "linux"))]
+    false
 }
 
 /// Cuts a regular file back to `start` bytes and places its offset there: what a

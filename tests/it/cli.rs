@@ -219,6 +219,29 @@ fn a_csv_listing_written_as_it_is_made_is_the_piped_one_and_a_refusal_leaves_the
     let out = run("bad.nc", rw.into());
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(std::fs::read(&listing).unwrap(), b"kept\n");
+    // A write that fails (the file size limit, as a full disk would) is taken back too,
+    // with `>` and with `>>` (streamed there as well: held whole, the limit would leave
+    // the part written before it).
+    for (redirect, before) in [(">", &b""[..]), (">>", &b"kept\n"[..])] {
+        std::fs::write(&listing, before).unwrap();
+        let out = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "trap '' XFSZ; ulimit -f 200; exec \"$0\" holes good.nc --format csv {redirect} listing.csv"
+            ))
+            .arg(env!("CARGO_BIN_EXE_holecomp"))
+            .current_dir(dir.path())
+            .output()
+            .expect("run holecomp under a file size limit");
+        assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+        assert!(
+            text(&out.stderr).contains("cannot write the listing to standard output"),
+            "{}",
+            text(&out.stderr)
+        );
+        let left = std::fs::read(&listing).unwrap();
+        assert!(left == before, "{redirect}: {} bytes left", left.len());
+    }
     // `> /dev/null`
     let null = std::fs::OpenOptions::new()
         .write(true)
