@@ -622,7 +622,10 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
                 written: Ok(0),
                 piece: PIECE,
             };
-            s.holes(holes);
+            // A few holes at a time, so that the piece is written out as it fills.
+            for some in holes.chunks(256) {
+                s.holes(some);
+            }
             s.flush();
             // Built from ASCII figures and the names' UTF-8: never lossy.
             String::from_utf8(s.to)
