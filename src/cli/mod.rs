@@ -487,10 +487,7 @@ fn holes(
         .any(|g| g.severity == holecomp::syntax::Severity::Error);
     if errors {
         print_diagnostics(path, &src, &diagnostics);
-        return Err(Failure(format!(
-            "{}: the program was refused; nothing listed",
-            path.display()
-        )));
+        return Err(nothing_listed(path));
     }
     let text = listed.unwrap_or_else(|| {
         holecomp::report::listing::holes(
@@ -532,20 +529,25 @@ fn holes_csv_written(
     print_diagnostics(path, src, &out.diagnostics);
     if let (Some(e), Some(start)) = (left, start) {
         return Err(Failure(format!(
-            "{}: {}; the listing written to standard output could not be taken back ({}): its file holds a partial listing after its first {start} bytes, delete them",
+            "{}: {}; the listing written to standard output could not be taken back ({}): its file holds a partial listing after its first {start} bytes: delete what follows them",
             path.display(),
             if refused { "the program was refused" } else { "the listing could not be written" },
             holecomp::io::reason(&e)
         )));
     }
     if refused {
-        return Err(Failure(format!(
-            "{}: the program was refused; nothing listed",
-            path.display()
-        )));
+        return Err(nothing_listed(path));
     }
     written.map_err(|e| stdout_failure("the listing", &e))?;
     Ok(0)
+}
+
+/// The refusal of `holes` for a program with errors.
+fn nothing_listed(path: &Path) -> Failure {
+    Failure(format!(
+        "{}: the program was refused; nothing listed",
+        path.display()
+    ))
 }
 
 /// Sees every block and keeps nothing: `check` needs only the counts of the outcome, so

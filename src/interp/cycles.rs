@@ -4,8 +4,8 @@
 use super::state::{Emit, Interp, LeanCycle};
 use super::words::{BlockWords, NOT_PLAIN};
 use super::{
-    inherit, Block, BlockView, Buffers, CallView, CycleExec, CycleId, DrillPoint, Lossy, Motion,
-    Observer, Word, MAX_REPEAT,
+    inherit, Block, BlockView, Buffers, CycleExec, CycleId, DrillPoint, Lossy, Motion, Observer,
+    Word, MAX_REPEAT,
 };
 use crate::dialect::{Code, CodeName, IncrementalR, ModeSwitch};
 
@@ -473,11 +473,7 @@ impl Interp<'_> {
             holes: &buf.holes,
             in_hole: false,
             closes: None,
-            call: self.st.mcall.as_ref().map(|c| CallView {
-                call: c.call,
-                args: c.args.clone(),
-                here: false,
-            }),
+            call: self.modal_call(),
         });
         true
     }

@@ -657,11 +657,7 @@ impl Interp<'_> {
                 args: tokens[ai].range(),
                 here: true,
             }),
-            None => self.st.mcall.as_ref().map(|c| CallView {
-                call: c.call,
-                args: c.args.clone(),
-                here: false,
-            }),
+            None => self.modal_call(),
         };
         obs.block(&BlockView {
             src,
@@ -686,6 +682,15 @@ impl Interp<'_> {
         if !leaned {
             self.lean = self.lean_cycle();
         }
+    }
+
+    /// The Sinumerik call in force from an earlier `MCALL`, as a block's view shows it.
+    fn modal_call(&self) -> Option<CallView> {
+        self.st.mcall.as_ref().map(|c| CallView {
+            call: c.call,
+            args: c.args.clone(),
+            here: false,
+        })
     }
 
     /// A block whose first token is `%` (at `r`). Only `%` alone (plus spaces) is the

@@ -173,7 +173,8 @@ impl Figure {
         }
     }
 
-    /// Appends `lead`, then `v` with `decimals` decimals ([`push_fixed`]).
+    /// Appends a comma (where `comma`), then `v` with `decimals` decimals
+    /// ([`push_fixed`]).
     #[inline(always)]
     fn put(&mut self, out: &mut Piece, memo: &mut Memo, comma: bool, v: f64, decimals: usize) {
         if self.key == Some((v.to_bits(), decimals)) {
@@ -507,12 +508,12 @@ impl<'d> CsvRows<'d> {
 /// every figure is ASCII, and 50 MB are not checked again for UTF-8), and the run's
 /// outcome. A caller that finds errors in the outcome discards the text.
 pub fn csv(src: &[u8], d: &Dialect) -> (Vec<u8>, Outcome) {
-    // Room for rows three times as long as the lines, so that the text is not copied as
+    // Made in pieces in a buffer that stays in the cache, each piece then appended to
+    // room for rows three times as long as the lines, so that the text is not copied as
     // it grows: the rows of continuation blocks like `X123.456 Y789.012` are.
     // Untouched room costs no memory, and a longer listing grows as usual. At most 16M
     // rows (under 1 GB) are asked for at once, so that a huge program is not refused
     // room it may never need.
-    // Made in pieces in a buffer that stays in the cache, each piece then appended.
     let mut whole = crate::io::large_buffer(64 + (src.len() / 19 + 1).min(1 << 24) * 56);
     let (out, written) = csv_to(src, d, &mut whole);
     debug_assert!(written.is_ok(), "a Vec takes every write");
@@ -533,7 +534,17 @@ struct Streamed<'d, W> {
     piece: usize,
 }
 
-impl<W: std::io::Write> Streamed<'_, W> {
+impl<'d, W: std::io::Write> Streamed<'d, W> {
+    /// Nothing written yet into `to`, rows made in pieces of `piece` bytes.
+    fn new(d: &'d Dialect, to: W, piece: usize) -> Streamed<'d, W> {
+        Streamed {
+            rows: CsvRows::new(d, piece),
+            to,
+            written: Ok(0),
+            piece,
+        }
+    }
+
     /// Writes what the rows hold and starts the next piece empty.
     fn flush(&mut self) {
         let rows = &mut self.rows;
@@ -592,12 +603,7 @@ fn csv_in_pieces<W: std::io::Write>(
     to: W,
     piece: usize,
 ) -> (Outcome, std::io::Result<u64>) {
-    let mut s = Streamed {
-        rows: CsvRows::new(d, piece),
-        to,
-        written: Ok(0),
-        piece,
-    };
+    let mut s = Streamed::new(d, to, piece);
     let out = interp::run(src, d, &mut s);
     s.flush();
     if s.written.is_ok() {
@@ -616,12 +622,7 @@ pub fn holes(holes: &[DrillPoint], d: &Dialect, format: Format) -> String {
     };
     match format {
         Format::Csv => {
-            let mut s = Streamed {
-                rows: CsvRows::new(d, PIECE),
-                to: Vec::new(),
-                written: Ok(0),
-                piece: PIECE,
-            };
+            let mut s = Streamed::new(d, Vec::new(), PIECE);
             // A few holes at a time, so that the piece is written out as it fills.
             for some in holes.chunks(256) {
                 s.holes(some);
